@@ -12,6 +12,7 @@ add_library(geoposed_fusion
   src/zero_velocity_update.cpp
   src/pose_update.cpp
   src/stationary_detector.cpp
+  src/yaw_gsf.cpp
   src/initializer.cpp
   src/estimator_config.cpp
   src/estimator.cpp

@@ -31,8 +31,16 @@ void Initializer::add_mag(const MagSample& m, double declination_rad) {
   last_declination_ = declination_rad;
 }
 
+void Initializer::add_gnss(const GnssMeasurement& m) {
+  last_fix_ = m;
+  if (m.velocity)
+    gsf_.add_velocity(m.t_ns, m.velocity->v_WA.head<2>(), m.velocity->cov_W.topLeftCorner<2, 2>());
+}
+
 std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
                                                        const StationaryDetector& det) {
+  if (!gsf_.tilt_set() && det.mean_accel().norm() > 1.0) gsf_.set_tilt(det.mean_accel());
+  gsf_.add_imu(s);
   if (!last_fix_) return std::nullopt;
   const GnssMeasurement& fix = *last_fix_;
   const double fix_age = to_seconds(s.t_ns - fix.t_ns);
@@ -44,30 +52,52 @@ std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
   double speed = 0.0;
   if (fix.velocity) speed = fix.velocity->v_WA.head<2>().norm();
   const bool moving = fix.velocity && speed >= config_.moving_min_speed_mps;
-  if (!at_rest && !moving) return std::nullopt;
-  if (at_rest && !have_mag) return std::nullopt;  // yaw needs the magnetometer at rest
-  if (!at_rest && !have_mag && !fix.velocity) return std::nullopt;
+  const bool gsf_ready = gsf_.started() && gsf_.yaw_sigma() < config_.gsf_max_sigma_rad;
+
+  enum class YawSource { kMag, kGsf, kCourse } source;
+  if (have_mag && (at_rest || moving)) {
+    source = YawSource::kMag;
+  } else if (gsf_ready && (at_rest || fix.velocity)) {
+    source = YawSource::kGsf;
+  } else if (config_.assume_forward && moving) {
+    source = YawSource::kCourse;
+  } else {
+    return std::nullopt;
+  }
 
   const Eigen::Vector3d f_B = det.mean_accel();
   if (!(f_B.norm() > 1.0)) return std::nullopt;
   const Eigen::Quaterniond q_rp = attitude_from_gravity(f_B, 0.0);
-  double yaw = 0.0, sigma_yaw = 0.0;
-  if (have_mag) {
-    const Eigen::Vector3d m_h = q_rp * last_mag_->m_B;
-    if (m_h.head<2>().norm() < 2.0) return std::nullopt;
-    yaw = yaw_from_magnetometer(q_rp, last_mag_->m_B, last_declination_);
-    sigma_yaw = config_.sigmas.yaw_mag_rad;
-    method_ = at_rest ? "static-mag" : "moving-mag";
-  } else {
-    const Eigen::Vector3d fwd_W = q_rp * config_.forward_B;
-    if (fwd_W.head<2>().norm() < 0.3) return std::nullopt;  // forward axis near vertical
-    yaw = yaw_from_course(q_rp, config_.forward_B, azimuth_of(fix.velocity->v_WA));
-    sigma_yaw = config_.sigmas.yaw_course_rad;
-    method_ = "moving-course";
+  Eigen::Quaterniond q_WB;
+  double sigma_yaw = 0.0;
+  switch (source) {
+    case YawSource::kMag: {
+      const Eigen::Vector3d m_h = q_rp * last_mag_->m_B;
+      if (m_h.head<2>().norm() < 2.0) return std::nullopt;
+      const double yaw = yaw_from_magnetometer(q_rp, last_mag_->m_B, last_declination_);
+      q_WB = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * q_rp;
+      sigma_yaw = config_.sigmas.yaw_mag_rad;
+      method_ = at_rest ? "static-mag" : "moving-mag";
+      break;
+    }
+    case YawSource::kGsf:
+      q_WB = gsf_.q_WB();
+      sigma_yaw = std::max(gsf_.yaw_sigma(), config_.sigmas.yaw_gsf_min_rad);
+      method_ = at_rest ? "static-gsf" : "moving-gsf";
+      break;
+    case YawSource::kCourse: {
+      const Eigen::Vector3d fwd_W = q_rp * config_.forward_B;
+      if (fwd_W.head<2>().norm() < 0.3) return std::nullopt;  // forward axis near vertical
+      const double yaw = yaw_from_course(q_rp, config_.forward_B, azimuth_of(fix.velocity->v_WA));
+      q_WB = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * q_rp;
+      sigma_yaw = config_.sigmas.yaw_course_rad;
+      method_ = "moving-course";
+      break;
+    }
   }
   FilterState st;
   st.x.t_ns = s.t_ns;
-  st.x.q_WB = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * q_rp).normalized();
+  st.x.q_WB = q_WB.normalized();
   const InitialSigmas& sg = config_.sigmas;
   st.P.setZero();
   Eigen::Matrix3d vel_cov;
@@ -95,13 +125,14 @@ std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
                 kG = ErrorIndex::kBg, kA = ErrorIndex::kBa;
   st.P.block<3, 3>(kP, kP) = pos_cov;
   st.P.block<3, 3>(kV, kV) = vel_cov;
-  const double rp = at_rest ? sg.roll_pitch_rad : 3.0 * sg.roll_pitch_rad;
+  const double rp =
+      at_rest && source != YawSource::kGsf ? sg.roll_pitch_rad : 3.0 * sg.roll_pitch_rad;
   st.P.block<3, 3>(kT, kT) = body_orientation_covariance(
       st.x.q_WB, Eigen::Vector3d(rp * rp, rp * rp, sigma_yaw * sigma_yaw).asDiagonal());
   st.P.block<3, 3>(kG, kG) = Eigen::Matrix3d::Identity() * (sg.gyro_bias * sg.gyro_bias);
   st.P.block<3, 3>(kA, kA) = Eigen::Matrix3d::Identity() * (sg.accel_bias * sg.accel_bias);
 
-  if (have_mag) {
+  if (have_mag) {  // the reference of the disturbance check, whatever gave the yaw
     const Eigen::Vector3d m_W = st.x.q_WB * last_mag_->m_B;
     field_norm_ = m_W.norm();
     field_incl_ = std::atan2(-m_W.z(), m_W.head<2>().norm());

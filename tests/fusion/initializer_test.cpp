@@ -80,6 +80,7 @@ TEST(Initializer, WhileMovingTakesYawFromTheGnssCourse) {
   const auto sc = testing::make_scenario(traj, s, 3.0, 5);
   InitializerConfig cfg;
   cfg.use_magnetometer = false;
+  cfg.assume_forward = true;  // the course gives yaw only when told the mounting
   cfg.p_BA = s.p_BA;
   Initializer init(cfg);
   StationaryDetector det;

@@ -4,10 +4,13 @@
 // Static (stationary detector at rest for static_min_s): roll and pitch from the mean
 // specific force (gravity), yaw from the tilt-compensated magnetometer (declination
 // applied); position from the latest GNSS fix through the lever arm; v = 0.
-// Moving: the latest GNSS fix with speed >= moving_min_speed_mps gives velocity and,
-// when no magnetometer is available, yaw from the course, assuming the body axis
-// `forward_B` points along the velocity; roll/pitch from the mean specific force over
-// the last window (motion accelerations average out).
+// Moving: the latest GNSS fix with speed >= moving_min_speed_mps gives velocity, and yaw
+// comes from the magnetometer when one is used. Without it, yaw comes from the yaw
+// Gaussian-sum filter (yaw_gsf.hpp: IMU + GNSS velocity, no assumption on how the device
+// is held) once its sigma is below gsf_max_sigma_rad, moving or at rest; or, only when
+// `assume_forward` is set, from the course, assuming the body axis `forward_B` points
+// along the velocity. Roll/pitch from the mean specific force over the last window
+// (motion accelerations average out), or the GSF's tilt when it supplies the yaw.
 // Biases start at zero with the configured sigmas in both cases.
 
 #include <deque>
@@ -17,6 +20,7 @@
 #include "geoposed/fusion/gnss_measurement.hpp"
 #include "geoposed/fusion/state.hpp"
 #include "geoposed/fusion/stationary_detector.hpp"
+#include "geoposed/fusion/yaw_gsf.hpp"
 
 namespace geoposed::fusion {
 
@@ -38,6 +42,7 @@ struct InitialSigmas {
   double roll_pitch_rad = 0.017;  ///< ~1 deg
   double yaw_mag_rad = 0.09;      ///< ~5 deg
   double yaw_course_rad = 0.17;   ///< ~10 deg
+  double yaw_gsf_min_rad = 0.05;  ///< floor on the GSF's yaw sigma (~3 deg)
   double gyro_bias = 0.005;       ///< [rad/s]
   double accel_bias = 0.05;       ///< [m/s^2]
 };
@@ -49,6 +54,9 @@ struct InitializerConfig {
   double max_fix_age_s = 1.0;  ///< the fix used must be this recent
   double max_mag_age_s = 0.5;
   bool use_magnetometer = true;
+  YawGsfConfig gsf;
+  double gsf_max_sigma_rad = 0.26;  ///< ~15 deg: the GSF's yaw is used below this
+  bool assume_forward = false;      ///< allow yaw from the course along forward_B
   Eigen::Vector3d forward_B = Eigen::Vector3d::UnitX();
   Eigen::Vector3d p_BA = Eigen::Vector3d::Zero();
 };
@@ -56,9 +64,9 @@ struct InitializerConfig {
 /// Collects the latest measurements and produces the first FilterState when it can.
 class Initializer {
  public:
-  explicit Initializer(const InitializerConfig& config) : config_(config) {}
+  explicit Initializer(const InitializerConfig& config) : config_(config), gsf_(config.gsf) {}
 
-  void add_gnss(const GnssMeasurement& m) { last_fix_ = m; }
+  void add_gnss(const GnssMeasurement& m);
   /// `declination_rad` as the estimator resolved it for this sample.
   void add_mag(const MagSample& m, double declination_rad);
   /// Attempts an initialisation at the time of `s` (the latest IMU sample), given the
@@ -66,16 +74,19 @@ class Initializer {
   /// detector window.
   std::optional<FilterState> try_initialise(const ImuSample& s, const StationaryDetector& det);
 
-  /// How the last initialisation was done ("static-mag", "moving-mag", "moving-course").
+  /// How the last initialisation was done ("static-mag", "moving-mag", "moving-gsf",
+  /// "static-gsf", "moving-course").
   const char* method() const { return method_; }
   /// Field norm [uT] and inclination [rad] (angle below horizontal) of the magnetometer
   /// at initialisation; the reference of the disturbance check.
   std::optional<double> field_norm_uT() const { return field_norm_; }
   std::optional<double> field_inclination_rad() const { return field_incl_; }
+  const YawGsf& yaw_gsf() const { return gsf_; }
 
  private:
   InitializerConfig config_;
   std::optional<GnssMeasurement> last_fix_;
+  YawGsf gsf_;
   std::optional<MagSample> last_mag_;
   double last_declination_ = 0.0;
   const char* method_ = "";

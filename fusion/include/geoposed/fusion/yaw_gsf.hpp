@@ -1,0 +1,100 @@
+#pragma once
+// Yaw from IMU and GNSS velocity alone: a Gaussian-sum filter (a bank of small EKFs, each
+// started at a different yaw, weighted by how well it predicts the GNSS velocity), after
+// PX4's EKFGSF_yaw. It needs no magnetometer and makes no assumption about how the device
+// is mounted or held: whichever yaw makes the rotated accelerometer integrate to the
+// velocity the receiver reports wins. It therefore needs motion with changes of velocity
+// (starting, stopping, turning); at constant velocity yaw stays unobservable and the
+// reported sigma stays large.
+//
+// Attitude: before the first velocity, one tilt estimate R_t (gyro integration from the
+// first specific force, corrected towards gravity by a slow complementary gain; its yaw
+// is arbitrary). The first velocity starts kModels models at R_k = Rz(psi_k) R_t, psi_k
+// evenly spread; from then on each model integrates its own attitude, its tilt corrected
+// towards gravity plus the centripetal acceleration of its own velocity. Each model is an
+// EKF over (v_E, v_N, dpsi):
+//   v <- v + dt * [R_k a_B]_EN,   R_k <- Rz(dpsi) R_k at each update,
+// updated by the GNSS (antenna) velocity East/North. Weights w_k ∝ w_k N(innovation; 0, S_k).
+//
+// Invariants: weights are non-negative and sum to 1 once started; yaw() is the weighted
+// circular mean, yaw_sigma() includes the spread of the models around it.
+// A plain, deterministic object: the same calls give the same results.
+
+#include <array>
+#include <deque>
+#include <optional>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "geoposed/core/samples.hpp"
+
+namespace geoposed::fusion {
+
+struct YawGsfConfig {
+  double accel_noise_mps2 = 0.3;  ///< white specific-force noise incl. gait [m/s^2 /sqrt(Hz)]
+  double yaw_noise_rad_s = 0.02;  ///< yaw random walk incl. gyro bias [rad/s /sqrt(Hz)]
+  double velocity_sigma_floor_mps = 0.3;  ///< added to the fix's sigma (latency, gait)
+  double tilt_gain_per_s = 0.3;           ///< complementary tilt correction towards gravity
+  double gravity_mps2 = 9.80665;
+  /// The bank runs this far behind the newest IMU sample, so that a GNSS velocity that
+  /// arrives up to this late is applied at its own time.
+  double max_delay_s = 0.5;
+};
+
+class YawGsf {
+ public:
+  static constexpr int kModels = 8;
+
+  explicit YawGsf(const YawGsfConfig& config = {}) : config_(config) {}
+
+  /// Sets the tilt from a mean specific force at rest or averaged over motion; the
+  /// filter propagates only after this.
+  void set_tilt(const Eigen::Vector3d& mean_f_B);
+  bool tilt_set() const { return tilt_set_; }
+
+  /// Adds one IMU sample (increasing times); the bank propagates up to max_delay_s behind.
+  void add_imu(const ImuSample& s);
+  /// A horizontal velocity measurement at t_ns in W (East, North) [m/s] with its
+  /// covariance; the bank first propagates to t_ns. The first one starts the bank.
+  void add_velocity(TimestampNs t_ns, const Eigen::Vector2d& v_EN, const Eigen::Matrix2d& cov);
+
+  bool started() const { return started_; }
+  /// The weighted yaw of the body (ZYX yaw about W up, counter-clockwise from East).
+  double yaw() const;
+  /// Its standard deviation, including the spread of the models [rad].
+  double yaw_sigma() const;
+  /// The attitude q_WB with the estimated yaw, at the newest IMU sample.
+  Eigen::Quaterniond q_WB() const;
+  /// The weighted horizontal velocity [m/s].
+  Eigen::Vector2d velocity_EN() const;
+  const std::array<double, kModels>& weights() const { return weights_; }
+  /// Model k's body orientation (for diagnostics and tests).
+  Eigen::Quaterniond model_q_WB(int k) const { return models_[k].q_WB; }
+  int updates() const { return updates_; }
+
+ private:
+  struct Model {
+    Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
+    Eigen::Vector2d v = Eigen::Vector2d::Zero();
+    Eigen::Matrix3d P = Eigen::Matrix3d::Zero();  ///< over (v_E, v_N, yaw error)
+  };
+
+  void propagate(const ImuSample& s);
+  Eigen::Vector3d tilt_corrected_rate(const Eigen::Quaterniond& q_WB, const Eigen::Vector2d* v_EN,
+                                      const ImuSample& s) const;
+  int best_model() const;
+  double yaw_offset(int k, int ref) const;  ///< yaw of model k relative to model ref
+  double mean_offset(int ref) const;        ///< weighted circular mean of those
+
+  YawGsfConfig config_;
+  bool tilt_set_ = false, started_ = false;
+  Eigen::Quaterniond q_t_ = Eigen::Quaterniond::Identity();  ///< R_t before the start
+  std::optional<TimestampNs> last_t_;                        ///< of the last propagated sample
+  std::deque<ImuSample> pending_;                            ///< newer samples, not yet propagated
+  std::array<Model, kModels> models_{};
+  std::array<double, kModels> weights_{};
+  int updates_ = 0;
+};
+
+}  // namespace geoposed::fusion

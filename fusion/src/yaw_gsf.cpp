@@ -1,0 +1,194 @@
+#include "geoposed/fusion/yaw_gsf.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "geoposed/fusion/so3.hpp"
+
+namespace geoposed::fusion {
+
+void YawGsf::set_tilt(const Eigen::Vector3d& f_B) {
+  if (!(f_B.norm() > 1e-6)) return;
+  // The rotation taking the measured "up" in B to W's up; its yaw is arbitrary.
+  q_t_ = Eigen::Quaterniond::FromTwoVectors(f_B.normalized(), Eigen::Vector3d::UnitZ());
+  tilt_set_ = true;
+}
+
+void YawGsf::add_imu(const ImuSample& s) {
+  pending_.push_back(s);
+  const TimestampNs horizon = s.t_ns - from_seconds(config_.max_delay_s);
+  while (!pending_.empty() && pending_.front().t_ns <= horizon) {
+    propagate(pending_.front());
+    pending_.pop_front();
+  }
+}
+
+// Rotates the gyro rate so that the predicted "up" of q_WB moves towards the measured
+// specific force, whose expected value in W is gravity plus the centripetal acceleration
+// w_z x v of a turn (without that term a steady turn tilts the estimate until it hides
+// the very acceleration that makes yaw observable). Only near 1 g in magnitude.
+Eigen::Vector3d YawGsf::tilt_corrected_rate(const Eigen::Quaterniond& q_WB,
+                                            const Eigen::Vector2d* v_EN, const ImuSample& s) const {
+  Eigen::Vector3d w = s.w_B;
+  const double f = s.a_B.norm();
+  if (!(f > 0.5 * config_.gravity_mps2 && f < 1.5 * config_.gravity_mps2)) return w;
+  Eigen::Vector3d f_W = config_.gravity_mps2 * Eigen::Vector3d::UnitZ();
+  if (v_EN) {
+    const double w_z = (q_WB * s.w_B).z();
+    f_W.x() -= w_z * v_EN->y();
+    f_W.y() += w_z * v_EN->x();
+  }
+  const Eigen::Vector3d up_B = q_WB.conjugate() * f_W.normalized();
+  return w + config_.tilt_gain_per_s * (s.a_B / f).cross(up_B);
+}
+
+void YawGsf::propagate(const ImuSample& s) {
+  if (!tilt_set_) {
+    last_t_ = s.t_ns;
+    return;
+  }
+  const double dt = last_t_ ? to_seconds(s.t_ns - *last_t_) : 0.0;
+  last_t_ = s.t_ns;
+  if (!(dt > 0.0) || dt > 0.5) return;
+  if (!started_) {  // tilt only, yaw arbitrary
+    q_t_ = (q_t_ * quat_exp(tilt_corrected_rate(q_t_, nullptr, s) * dt)).normalized();
+    return;
+  }
+  // Each model carries its own attitude (PX4 does the same): the centripetal term of the
+  // tilt correction depends on the model's yaw, and a shared tilt would couple a wrong
+  // yaw back into every model.
+  const double qa = config_.accel_noise_mps2 * config_.accel_noise_mps2 * dt;
+  const double qy = config_.yaw_noise_rad_s * config_.yaw_noise_rad_s * dt;
+  for (Model& m : models_) {
+    m.q_WB = (m.q_WB * quat_exp(tilt_corrected_rate(m.q_WB, &m.v, s) * dt)).normalized();
+    const Eigen::Vector3d u = m.q_WB * s.a_B;  // specific force in W
+    m.v += dt * u.head<2>();
+    // d(Rz(dpsi) u)/d dpsi at 0 = (-u_y, u_x).
+    Eigen::Matrix3d F = Eigen::Matrix3d::Identity();
+    F(0, 2) = -dt * u.y();
+    F(1, 2) = dt * u.x();
+    m.P = F * m.P * F.transpose();
+    m.P(0, 0) += qa;
+    m.P(1, 1) += qa;
+    m.P(2, 2) += qy;
+  }
+}
+
+void YawGsf::add_velocity(TimestampNs t_ns, const Eigen::Vector2d& z, const Eigen::Matrix2d& cov) {
+  if (!z.allFinite() || !cov.allFinite()) return;
+  // Bring the bank to the measurement's time (a measurement older than the bank's time
+  // is applied where the bank is).
+  while (!pending_.empty() && pending_.front().t_ns <= t_ns) {
+    propagate(pending_.front());
+    pending_.pop_front();
+  }
+  if (!tilt_set_) return;
+  const double floor2 = config_.velocity_sigma_floor_mps * config_.velocity_sigma_floor_mps;
+  const Eigen::Matrix2d R = cov + floor2 * Eigen::Matrix2d::Identity();
+  if (!started_) {
+    const double spacing = 2.0 * std::numbers::pi / kModels;
+    for (int k = 0; k < kModels; ++k) {
+      Model& m = models_[k];
+      m.v = z;
+      m.q_WB =
+          (Eigen::AngleAxisd(-std::numbers::pi + spacing * (k + 0.5), Eigen::Vector3d::UnitZ()) *
+           q_t_)
+              .normalized();
+      m.P.setZero();
+      m.P.topLeftCorner<2, 2>() = R;
+      m.P(2, 2) = 0.25 * spacing * spacing;
+      weights_[k] = 1.0 / kModels;
+    }
+    started_ = true;
+    return;
+  }
+  std::array<double, kModels> likelihood{};
+  double total = 0.0;
+  for (int k = 0; k < kModels; ++k) {
+    Model& m = models_[k];
+    const Eigen::Vector2d y = z - m.v;
+    const Eigen::Matrix2d S = m.P.topLeftCorner<2, 2>() + R;
+    const Eigen::Matrix2d S_inv = S.inverse();
+    const Eigen::Matrix<double, 3, 2> K = m.P.leftCols<2>() * S_inv;
+    Eigen::Vector3d dx = K * y;
+    m.v += dx.head<2>();
+    m.q_WB = (Eigen::AngleAxisd(dx.z(), Eigen::Vector3d::UnitZ()) * m.q_WB).normalized();
+    Eigen::Matrix<double, 3, 3> I_KH = Eigen::Matrix3d::Identity();
+    I_KH.leftCols<2>() -= K;
+    m.P = I_KH * m.P * I_KH.transpose() + K * R * K.transpose();
+    m.P = 0.5 * (m.P + m.P.transpose());
+    const double d2 = y.dot(S_inv * y);
+    likelihood[k] = std::exp(-0.5 * std::min(d2, 200.0)) /
+                    (2.0 * std::numbers::pi * std::sqrt(std::max(S.determinant(), 1e-12)));
+    total += weights_[k] * likelihood[k];
+  }
+  if (!(total > 1e-300)) {
+    weights_.fill(1.0 / kModels);  // every model failed: start the weighting afresh
+  } else {
+    for (int k = 0; k < kModels; ++k) weights_[k] = weights_[k] * likelihood[k] / total;
+  }
+  ++updates_;
+}
+
+int YawGsf::best_model() const {
+  int best = 0;
+  for (int k = 1; k < kModels; ++k)
+    if (weights_[k] > weights_[best]) best = k;
+  return best;
+}
+
+double YawGsf::yaw_offset(int k, int ref) const {
+  // The yaw of q_k relative to q_ref about W up (exact when their tilts agree).
+  const Eigen::Matrix3d E = (models_[k].q_WB * models_[ref].q_WB.conjugate()).toRotationMatrix();
+  return std::atan2(E(1, 0), E(0, 0));
+}
+
+double YawGsf::mean_offset(int ref) const {
+  double s = 0.0, c = 0.0;
+  for (int k = 0; k < kModels; ++k) {
+    const double d = yaw_offset(k, ref);
+    s += weights_[k] * std::sin(d);
+    c += weights_[k] * std::cos(d);
+  }
+  return std::atan2(s, c);
+}
+
+double YawGsf::yaw() const {
+  const Eigen::Matrix3d R = q_WB().toRotationMatrix();
+  return std::atan2(R(1, 0), R(0, 0));
+}
+
+double YawGsf::yaw_sigma() const {
+  if (!started_) return std::numbers::pi;
+  const int ref = best_model();
+  const double mean = mean_offset(ref);
+  double var = 0.0;
+  for (int k = 0; k < kModels; ++k) {
+    const double d = wrap_angle(yaw_offset(k, ref) - mean);
+    var += weights_[k] * (models_[k].P(2, 2) + d * d);
+  }
+  return std::sqrt(var);
+}
+
+Eigen::Quaterniond YawGsf::q_WB() const {
+  Eigen::Quaterniond q = q_t_;
+  if (started_) {
+    const int ref = best_model();
+    q = Eigen::AngleAxisd(mean_offset(ref), Eigen::Vector3d::UnitZ()) * models_[ref].q_WB;
+  }
+  // On to the newest IMU sample with the gyro alone.
+  std::optional<TimestampNs> t = last_t_;
+  for (const ImuSample& s : pending_) {
+    if (t && s.t_ns > *t) q = q * quat_exp(s.w_B * to_seconds(s.t_ns - *t));
+    t = s.t_ns;
+  }
+  return q.normalized();
+}
+
+Eigen::Vector2d YawGsf::velocity_EN() const {
+  Eigen::Vector2d v = Eigen::Vector2d::Zero();
+  for (int k = 0; k < kModels; ++k) v += weights_[k] * models_[k].v;
+  return v;
+}
+
+}  // namespace geoposed::fusion
