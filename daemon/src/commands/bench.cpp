@@ -34,6 +34,7 @@ struct BenchArgs {
   std::string scenarios, seeds = "1";
   std::optional<double> duration;
   bool no_slam = false;
+  bool no_camera = false;
   std::string work_dir;
   std::string executable;
   std::optional<double> max_ate_m, max_tilt_deg, max_yaw_deg, min_rtf;
@@ -117,6 +118,7 @@ int run_bench(const BenchArgs& a) {
     }
     b.duration_s = a.duration;
     b.no_slam = a.no_slam;
+    b.no_camera = a.no_camera;
     b.work_dir = a.work_dir.empty() ? fs::path("bench-work") : fs::path(a.work_dir);
     b.executable =
         a.executable.empty() ? fs::read_symlink("/proc/self/exe") : fs::path(a.executable);
@@ -173,6 +175,7 @@ void register_bench(CLI::App& app, int& exit_code) {
   batch->add_option("--duration", a->duration, "Passed to simulate as --duration S")
       ->check(CLI::PositiveNumber);
   batch->add_flag("--no-slam", a->no_slam, "Passed to replay");
+  batch->add_flag("--no-camera", a->no_camera, "Passed to simulate: sessions without images");
   batch->add_option("--work", a->work_dir, "Where sessions and outputs go (default ./bench-work)");
   batch->add_option("--geoposed", a->executable,
                     "The geoposed executable to run (default: this one, /proc/self/exe)");

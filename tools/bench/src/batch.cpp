@@ -324,6 +324,7 @@ BatchReport run_batch(const BatchOptions& options) {
                                         scenario,
                                         "--seed",
                                         std::to_string(seed)};
+        if (options.no_camera) sim.push_back("--no-camera");
         if (options.duration_s) {
           sim.push_back("--duration");
           sim.push_back(fmt::format("{}", *options.duration_s));

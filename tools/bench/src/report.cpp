@@ -151,6 +151,7 @@ ordered_json to_json(const BatchReport& b) {
                   {"seeds", o.seeds},
                   {"duration_s", opt(o.duration_s)},
                   {"no_slam", o.no_slam},
+                  {"no_camera", o.no_camera},
                   {"work_dir", o.work_dir.string()},
                   {"executable", o.executable.string()},
                   {"align", to_string(o.evaluate.alignment)},

@@ -33,6 +33,7 @@ struct BatchOptions {
   std::vector<std::uint64_t> seeds;
   std::optional<double> duration_s;  ///< passed to simulate as --duration
   bool no_slam = false;              ///< passed to replay
+  bool no_camera = false;            ///< passed to simulate (no images: fusion-only runs)
   std::filesystem::path work_dir;    ///< sessions go to WORK/<scenario>-<seed>
   std::filesystem::path executable;  ///< the geoposed executable to run
   EvaluateOptions evaluate;
