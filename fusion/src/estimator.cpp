@@ -352,6 +352,16 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     const bool force =
         config_.gating.gnss_force_after_rejections > 0 &&
         aux.gnss_consecutive_rejections >= config_.gating.gnss_force_after_rejections;
+    // Time-correlated receiver error: fixes closer together than the error's correlation
+    // time carry less than independent information; de-weight each by the time since the
+    // previous fix applied, so that one correlation time counts about once. (Applied in
+    // time order, also on re-processing, so arrival order does not matter.)
+    GnssPositionMeasurement pos = g->position;
+    if (config_.gnss.error_correlation_s > 0.0 && aux.last_gnss_t_ns) {
+      const double dt = std::max(to_seconds(q.t_ns - *aux.last_gnss_t_ns), 0.05);
+      pos.cov_W *= std::max(1.0, config_.gnss.error_correlation_s / dt);
+    }
+    aux.last_gnss_t_ns = q.t_ns;
     UpdateOutcome u;
     // Forcing after repeated rejections means the state, not the fix, is in doubt: the
     // position variance is first widened by the squared residual so that the fix can
@@ -361,12 +371,12 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
       for (int i = 0; i < lin.r.size(); ++i)
         st.P(ErrorIndex::kP + i, ErrorIndex::kP + i) += lin.r(i) * lin.r(i);
     };
-    if (g->position.horizontal_only) {
-      auto lin = linearize_gnss_position_horizontal(st.x, config_.p_BA, g->position);
+    if (pos.horizontal_only) {
+      auto lin = linearize_gnss_position_horizontal(st.x, config_.p_BA, pos);
       widen(lin);
       u = ekf_update(st.x, st.P, lin, force ? 0.0 : gate_gnss_pos_[2]);
     } else {
-      auto lin = linearize_gnss_position(st.x, config_.p_BA, g->position);
+      auto lin = linearize_gnss_position(st.x, config_.p_BA, pos);
       widen(lin);
       u = ekf_update(st.x, st.P, lin, force ? 0.0 : gate_gnss_pos_[3]);
     }

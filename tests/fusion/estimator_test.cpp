@@ -242,3 +242,39 @@ TEST(Estimator, LatePoseUpdateFromSlamIsAppliedAtItsTime) {
 
 }  // namespace
 }  // namespace geoposed::fusion
+
+namespace geoposed::fusion {
+namespace {
+
+TEST(Estimator, WithoutMagnetometerYawComesFromTheGsfWhateverTheMounting) {
+  // The device is held at a yaw unrelated to its direction of travel, and there is no
+  // magnetometer: the yaw Gaussian-sum filter must find the yaw from IMU + GNSS velocity,
+  // where the old course-based initialisation would be off by the mounting angle.
+  testing::Trajectory traj;
+  traj.yaw0 = 2.5;
+  traj.radius_m = 8.0;
+  traj.omega = 0.2;
+  testing::SensorSetup s;
+  s.gnss_rate_hz = 1.0;
+  const auto sc = testing::make_scenario(traj, s, 120.0, 21);
+  EstimatorConfig cfg = testing::config_for(s);
+  cfg.mag.enabled = false;
+  Estimator est(cfg);
+  feed(
+      est, sc, [](std::size_t) { return DurationNs{100'000'000}; }, [](std::size_t) {});
+  ASSERT_TRUE(est.initialised());
+  EXPECT_STREQ(est.init_method(), "moving-gsf");
+  const FilterState& st = est.state();
+  const NominalState& truth = sc.truth.back();
+  const Eigen::Vector3d e_W = truth.q_WB * quat_log(st.x.q_WB.conjugate() * truth.q_WB);
+  EXPECT_LT(std::fabs(e_W.z()), 6.0 * M_PI / 180.0);  // measured: 4.9 deg
+  EXPECT_LT(e_W.head<2>().norm(), 0.5 * M_PI / 180.0);
+  // The reported yaw sigma covers the error.
+  const Eigen::Matrix3d P_th = st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta);
+  const Eigen::Matrix3d P_W =
+      st.x.q_WB.toRotationMatrix() * P_th * st.x.q_WB.toRotationMatrix().transpose();
+  EXPECT_LT(std::fabs(e_W.z()), 3.0 * std::sqrt(P_W(2, 2)));
+}
+
+}  // namespace
+}  // namespace geoposed::fusion

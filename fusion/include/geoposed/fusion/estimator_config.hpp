@@ -31,7 +31,9 @@ struct MagTuning {
   bool enabled = true;
   MagHeadingNoise noise;
   bool yaw_only = true;       ///< correct only yaw (mag_gain_projection)
-  double max_rate_hz = 10.0;  ///< samples closer than 1/rate to the last used are skipped
+  /// Samples closer than 1/rate to the last used are skipped: heading errors are
+  /// correlated, and at 10 Hz the filter grew overconfident in its yaw.
+  double max_rate_hz = 2.0;
   /// Disturbance check against the field seen at initialisation: reject a sample whose
   /// norm differs by more than this fraction, or whose inclination by more than this.
   double norm_tolerance = 0.15;

@@ -32,6 +32,10 @@ struct GnssTuning {
   double climb_sigma_mps = 0.3;
   bool use_velocity = true;
   double min_speed_for_velocity_mps = 0.0;
+  /// Correlation time of the receiver's position error [s] (multipath, atmosphere): a
+  /// fix dt after the previous one has its covariance scaled by max(1, this / dt).
+  /// 0 treats fixes as independent.
+  double error_correlation_s = 20.0;
 };
 
 enum class GnssRejectReason { kNone, kNoFix, kQuality, kHdop, kSatellites, kNonFinite };

@@ -3,6 +3,7 @@
 // each with the filter state at its time (after every measurement up to that time).
 // No allocation after construction.
 
+#include <optional>
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
@@ -47,6 +48,7 @@ class RingBuffer {
 /// re-processing from an older state.
 struct FilterAux {
   int gnss_consecutive_rejections = 0;
+  std::optional<TimestampNs> last_gnss_t_ns;  ///< the previous GNSS position applied
 };
 
 /// The latest outcome of one measurement's update (kept so that re-processing a

@@ -30,7 +30,9 @@ struct MagHeadingMeasurement {
 
 struct MagHeadingNoise {
   double sigma_field_uT = 0.5;       ///< per-axis sensor noise
-  double sigma_heading_rad = 0.035;  ///< extra heading noise (soft iron, local fields)
+  /// Extra heading noise (residual hard/soft iron, local fields). These errors are
+  /// correlated over seconds, so the estimator also limits the rate (MagTuning).
+  double sigma_heading_rad = 0.05;
   double min_horizontal_uT = 2.0;    ///< below this the heading is undefined
 };
 

@@ -25,7 +25,12 @@ struct MagConfig {
   double declination_deg = 4.9;   ///< true north = magnetic north + declination
   double inclination_deg = 64.0;  ///< positive: field points below the horizon
   double intensity_uT = 48.5;
-  Eigen::Vector3d hard_iron_uT = Eigen::Vector3d(8.0, -5.0, 12.0);
+  /// Default: the residual of a calibrated magnetometer, as phones and tablets deliver
+  /// it (Android's TYPE_MAGNETIC_FIELD is hard-iron compensated by the OS). The session
+  /// format has no key for a hard-iron offset, and the filter does not estimate one, so a
+  /// raw sensor's offset (street-drive: a car's, tens of uT) defeats the heading update:
+  /// see docs/fusion.md.
+  Eigen::Vector3d hard_iron_uT = Eigen::Vector3d(0.5, -0.3, 0.4);
   Eigen::Matrix3d soft_iron = Eigen::Matrix3d::Identity();
   double noise_uT = 0.4;
   bool disturbances = true;  ///< use the scene's facade disturbances
