@@ -35,7 +35,7 @@ struct GnssTuning {
   /// Correlation time of the receiver's position error [s] (multipath, atmosphere): a
   /// fix dt after the previous one has its covariance scaled by max(1, this / dt).
   /// 0 treats fixes as independent.
-  double error_correlation_s = 20.0;
+  double error_correlation_s = 40.0;
 };
 
 enum class GnssRejectReason { kNone, kNoFix, kQuality, kHdop, kSatellites, kNonFinite };
