@@ -19,13 +19,34 @@ service:
 logging:
   level: info              # trace, debug, info, warn, error
 
-# Devices and calibration are read by the pipeline (`geoposed run`); Kalibr
-# camchain.yaml / imu.yaml are accepted for calibration.
-# devices:
-#   cam0: /dev/video0
-#   gnss0: {device: /dev/ttyACM0, baud: 115200}
-#   imu0: iio:device0
-#   pps0: {chip: /dev/gpiochip0, line: 17}
-# calibration:
-#   camchain: /etc/geoposed/camchain.yaml
-#   imu: /etc/geoposed/imu.yaml
+# The pipeline (daemon/pipeline, docs/service.md "Configuration"). Device names below are
+# examples: adjust them to the machine. `geoposed replay --config` uses calibration and
+# origin only (session.yaml wins where both give a value), `geoposed run` all of it.
+devices:
+  gnss0: {device: /dev/ttyACM0, baud: 115200}   # or just /dev/ttyACM0 (9600 baud)
+  # pps0: {chip: gpiochip0, line: 17, active_low: false}   # PPS for gnss0 (libgpiod)
+  imu0: {device: iio:device0, sampling_frequency: 200}     # or {name: bmi160}
+  # mag0: {name: ak8975}                                   # a separate IIO magnetometer
+  # cam0: not supported yet (no V4L2 driver): configuring it is an error
+
+# Calibration, inline with session.yaml's (Kalibr's) keys ...
+calibration:
+  imu0:                                   # continuous-time noise densities (Kalibr names)
+    update_rate: 200.0
+    gyroscope_noise_density: 1.7e-4       # rad / s / sqrt(Hz)
+    gyroscope_random_walk: 2.0e-5         # rad / s^2 / sqrt(Hz)
+    accelerometer_noise_density: 2.0e-3   # m / s^2 / sqrt(Hz)
+    accelerometer_random_walk: 3.0e-4     # m / s^3 / sqrt(Hz)
+  gnss0: {p_imu_antenna: [0.0, 0.0, 0.05]}  # antenna phase centre in the IMU frame [m]
+  mag0: {declination_deg: 4.5}              # optional; true = magnetic + declination
+  # cam0: {camera_model: pinhole, intrinsics: [fu, fv, pu, pv], distortion_model: radtan,
+  #        distortion_coeffs: [k1, k2, p1, p2], resolution: [w, h], T_cam_imu: [4 rows],
+  #        timeshift_cam_imu: 0.0}
+  # ... or Kalibr's output files instead of cam0 / imu0 (relative to this file):
+  # camchain: camchain-imucam.yaml        # its cam0 block
+  # imu: imu.yaml                         # imu0: block, or the flat file Kalibr reads
+
+# World frame origin (ENU); without it the first valid GNSS fix sets it.
+# origin: {latitude_deg: 47.0707, longitude_deg: 15.4395, height_m: 353.8}
+
+# fusion: reserved for the estimator's tuning (accepted, not read yet).

@@ -5,9 +5,10 @@ add_library(geoposed_pipeline
   src/fusion_stage.cpp
   src/replay_outputs.cpp
   src/replay.cpp
+  src/pipeline_config.cpp
 )
 add_library(geoposed::pipeline ALIAS geoposed_pipeline)
 target_include_directories(geoposed_pipeline PUBLIC include)
 target_link_libraries(geoposed_pipeline
   PUBLIC geoposed::core geoposed::nmea geoposed::fusion Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt yaml-cpp)

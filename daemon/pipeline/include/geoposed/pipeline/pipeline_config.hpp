@@ -1,0 +1,82 @@
+#pragma once
+// The pipeline's sections of the geoposed configuration file (systemd/geoposed.yaml):
+// `devices:`, `calibration:` and `origin:`. `service:` and `logging:` belong to
+// service::load_service_config; `fusion:` is reserved (accepted, not read here).
+// Any other top-level key, an unknown key inside a section, or a bad value is an
+// InputError naming the file, line and key ("geoposed.yaml:12: unknown key devices.imu1").
+//
+// Calibration is given either inline, with session.yaml's (Kalibr's) keys
+//   calibration: {cam0: {...}, imu0: {...}, gnss0: {p_imu_antenna: [...]}, mag0: {...}}
+// or as Kalibr output files (relative paths are relative to the configuration file)
+//   calibration: {camchain: camchain.yaml, imu: imu.yaml, gnss0: {...}}
+// (camchain: its `cam0` block; imu: `imu0:` as Kalibr writes it, or the flat imu.yaml
+// Kalibr reads). A block given both ways is an error.
+//
+// Devices are described here, not opened: the run command turns them into drivers.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "geoposed/core/calibration.hpp"
+#include "geoposed/core/geodesy.hpp"
+
+namespace geoposed::pipeline {
+
+/// devices.gnss0: a serial NMEA receiver. `gnss0: /dev/ttyACM0` or
+/// `{device: PATH, baud: N, rtscts: BOOL}`.
+struct GnssDeviceConfig {
+  std::string device;
+  int baud = 9600;
+  bool rtscts = false;
+};
+
+/// devices.pps0: a PPS GPIO line (libgpiod) for gnss0. `{chip: gpiochip0, line: 17,
+/// active_low: false}`.
+struct PpsDeviceConfig {
+  std::string chip;
+  unsigned line = 0;
+  bool active_low = false;
+};
+
+/// devices.imu0 / devices.mag0: a Linux IIO device read through its buffer.
+/// `imu0: iio:device0`, or a mapping with `device` (iio:deviceN) or `name` (the
+/// device's sysfs `name`, for a stable choice), and optionally `sampling_frequency`
+/// [Hz], `buffer_length` [scans], and `sysfs`/`dev` (the sysfs directory and
+/// character device, overriding what `device` implies: for tests and odd systems).
+struct IioDeviceConfig {
+  std::string device;                ///< "iio:device0"; empty when chosen by name or sysfs
+  std::string name;                  ///< match /sys/bus/iio/devices/*/name
+  double sampling_frequency_hz = 0;  ///< 0: leave as the device has it
+  unsigned buffer_length = 0;        ///< 0: leave as the device has it
+  std::filesystem::path sysfs;       ///< explicit sysfs directory
+  std::filesystem::path dev;         ///< explicit character device
+};
+
+struct DevicesConfig {
+  std::optional<GnssDeviceConfig> gnss0;
+  std::optional<PpsDeviceConfig> pps0;
+  std::optional<IioDeviceConfig> imu0;
+  std::optional<IioDeviceConfig> mag0;
+};
+
+struct PipelineConfig {
+  DevicesConfig devices;
+  SessionCalibration calibration;  ///< what the file gives (blocks may be missing)
+  std::optional<Geodetic> origin;  ///< world frame origin; none: the first valid fix
+};
+
+/// Reads FILE. Throws InputError("FILE:LINE: KEY: ...") on a bad key or value, and when
+/// a Kalibr file it names cannot be read or is malformed (naming that file and line).
+PipelineConfig load_pipeline_config(const std::filesystem::path& file);
+/// The same from YAML text (`file` names it in errors; relative calibration file paths
+/// are resolved against its directory).
+PipelineConfig parse_pipeline_config(const std::string& yaml, const std::filesystem::path& file);
+
+/// Calibration for a replay: `session`'s blocks win; a block the session lacks comes
+/// from `config`; within a block both have, an optional value the session leaves out
+/// (mag0.declination_deg, cam0.rate_hz, imu0.update_rate = 0) comes from `config`.
+SessionCalibration merge_calibration(const SessionCalibration& session,
+                                     const SessionCalibration& config);
+
+}  // namespace geoposed::pipeline

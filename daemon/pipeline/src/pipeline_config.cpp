@@ -1,0 +1,455 @@
+#include "geoposed/pipeline/pipeline_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include "geoposed/core/error.hpp"
+
+namespace geoposed::pipeline {
+namespace fs = std::filesystem;
+namespace {
+
+/// One YAML document and the file it came from: every error names file, line and key.
+struct Doc {
+  fs::path file;
+  bool strict = true;  ///< unknown keys are errors (our file) or ignored (Kalibr's)
+
+  static std::size_t line_of(const YAML::Node& n) {
+    return n.Mark().line >= 0 ? static_cast<std::size_t>(n.Mark().line + 1) : 0;
+  }
+  [[noreturn]] void fail(const YAML::Node& at, const std::string& message) const {
+    const std::size_t line = line_of(at);
+    if (line) throw InputError(file, line, message);
+    throw InputError(file, message);
+  }
+  template <typename T>
+  T as(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) fail(n, key + ": must be a single value");
+    try {
+      return n.as<T>();
+    } catch (const YAML::Exception&) {
+      fail(n, key + ": '" + n.Scalar() + "' is not a valid value");
+    }
+  }
+  double finite(const YAML::Node& n, const std::string& key) const {
+    const double v = as<double>(n, key);
+    if (!std::isfinite(v)) fail(n, key + ": must be a finite number");
+    return v;
+  }
+  double positive(const YAML::Node& n, const std::string& key) const {
+    const double v = finite(n, key);
+    if (!(v > 0)) fail(n, key + ": must be > 0");
+    return v;
+  }
+  std::vector<double> numbers(const YAML::Node& n, const std::string& key,
+                              std::size_t expected) const {
+    if (!n.IsSequence())
+      fail(n, key + ": must be a list of " + std::to_string(expected) + " numbers");
+    std::vector<double> v;
+    for (const auto& item : n) v.push_back(finite(item, key));
+    if (v.size() != expected)
+      fail(n, key + ": must have " + std::to_string(expected) + " numbers, has " +
+                  std::to_string(v.size()));
+    return v;
+  }
+  void mapping(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsMap()) fail(n, key + ": must be a mapping");
+  }
+  YAML::Node require(const YAML::Node& parent, const std::string& key,
+                     const std::string& where) const {
+    const YAML::Node n = parent[key];
+    if (!n) fail(parent, "missing key " + where + "." + key);
+    return n;
+  }
+  /// Calls `handle(key, value)` for each entry; unknown keys (not in `known`) are errors
+  /// in strict mode and skipped otherwise.
+  void each(const YAML::Node& map, const std::string& where, const std::set<std::string>& known,
+            const std::function<void(const std::string&, const YAML::Node&)>& handle) const {
+    mapping(map, where);
+    for (const auto& kv : map) {
+      const std::string key = kv.first.as<std::string>();
+      if (!known.count(key)) {
+        if (strict) fail(kv.first, "unknown key " + where + "." + key);
+        continue;
+      }
+      handle(key, kv.second);
+    }
+  }
+};
+
+Doc load_doc(const fs::path& file, YAML::Node& root, bool strict) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file, "cannot read the file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  if (text.rfind("%YAML:", 0) == 0) text.insert(0, "#");  // OpenCV-written files
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw InputError(file, static_cast<std::size_t>(e.mark.line + 1), e.msg);
+  }
+  return Doc{file, strict};
+}
+
+Eigen::Isometry3d rigid4x4(const Doc& d, const YAML::Node& n, const std::string& key) {
+  if (!n.IsSequence() || n.size() != 4) d.fail(n, key + ": must be a 4x4 matrix (four rows)");
+  Eigen::Matrix4d M;
+  int r = 0;
+  for (const auto& row : n) {
+    const auto v = d.numbers(row, key, 4);
+    for (int c = 0; c < 4; ++c) M(r, c) = v[static_cast<std::size_t>(c)];
+    ++r;
+  }
+  const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-4 ||
+      std::abs(R.determinant() - 1.0) > 1e-4 || M.row(3) != Eigen::RowVector4d(0, 0, 0, 1))
+    d.fail(n, key + ": not a rigid transform (rotation not orthonormal, or last row not 0 0 0 1)");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
+  T.translation() = M.topRightCorner<3, 1>();
+  return T;
+}
+
+CameraCalibration read_camera(const Doc& d, const YAML::Node& cam, const std::string& w) {
+  CameraCalibration c;
+  bool have_intrinsics = false, have_resolution = false, have_T = false, have_coeffs = false;
+  d.each(cam, w,
+         {"camera_model", "intrinsics", "distortion_model", "distortion_coeffs", "resolution",
+          "T_cam_imu", "timeshift_cam_imu", "rate_hz", "cam_overlaps", "rostopic", "T_cn_cnm1",
+          "line_delay"},
+         [&](const std::string& key, const YAML::Node& v) {
+           const std::string k = w + "." + key;
+           if (key == "camera_model") {
+             c.camera_model = d.as<std::string>(v, k);
+             if (c.camera_model != "pinhole")
+               d.fail(v, k + ": only 'pinhole' is supported, got '" + c.camera_model + "'");
+           } else if (key == "intrinsics") {
+             const auto i = d.numbers(v, k, 4);
+             c.fu = i[0], c.fv = i[1], c.pu = i[2], c.pv = i[3];
+             if (!(c.fu > 0 && c.fv > 0)) d.fail(v, k + ": focal lengths must be > 0");
+             have_intrinsics = true;
+           } else if (key == "distortion_model") {
+             const std::string name = d.as<std::string>(v, k);
+             const auto m = parse_distortion_model(name);
+             if (!m) d.fail(v, k + ": unknown model '" + name + "' (radtan, equidistant, none)");
+             c.distortion_model = *m;
+           } else if (key == "distortion_coeffs") {
+             if (!v.IsSequence()) d.fail(v, k + ": must be a list of numbers");
+             c.distortion_coeffs = d.numbers(v, k, v.size());
+             have_coeffs = true;
+           } else if (key == "resolution") {
+             const auto r = d.numbers(v, k, 2);
+             c.width = static_cast<int>(r[0]);
+             c.height = static_cast<int>(r[1]);
+             if (c.width <= 0 || c.height <= 0 || c.width != r[0] || c.height != r[1])
+               d.fail(v, k + ": must be two positive whole numbers");
+             have_resolution = true;
+           } else if (key == "T_cam_imu") {
+             c.T_cam_imu = rigid4x4(d, v, k);
+             have_T = true;
+           } else if (key == "timeshift_cam_imu") {
+             c.timeshift_cam_imu_s = d.finite(v, k);
+           } else if (key == "rate_hz") {
+             c.rate_hz = d.positive(v, k);
+           }  // cam_overlaps, rostopic, T_cn_cnm1, line_delay: Kalibr's, not needed here
+         });
+  if (!have_intrinsics) d.fail(cam, "missing key " + w + ".intrinsics");
+  if (!have_resolution) d.fail(cam, "missing key " + w + ".resolution");
+  if (!have_T) d.fail(cam, "missing key " + w + ".T_cam_imu");
+  if (c.distortion_model == DistortionModel::kNone) {
+    if (have_coeffs && !c.distortion_coeffs.empty() &&
+        std::any_of(c.distortion_coeffs.begin(), c.distortion_coeffs.end(),
+                    [](double x) { return x != 0; }))
+      d.fail(cam, w + ".distortion_coeffs: given, but distortion_model is none");
+    c.distortion_coeffs.clear();
+  } else {
+    if (!have_coeffs) d.fail(cam, "missing key " + w + ".distortion_coeffs");
+    if (c.distortion_coeffs.size() != 4)
+      d.fail(cam["distortion_coeffs"], w + ".distortion_coeffs: must have 4 numbers for " +
+                                           to_string(c.distortion_model) + ", has " +
+                                           std::to_string(c.distortion_coeffs.size()));
+  }
+  return c;
+}
+
+ImuNoiseModel read_imu(const Doc& d, const YAML::Node& imu, const std::string& w) {
+  ImuNoiseModel m;
+  std::set<std::string> seen;
+  d.each(imu, w,
+         {"update_rate", "gyroscope_noise_density", "gyroscope_random_walk",
+          "accelerometer_noise_density", "accelerometer_random_walk", "rostopic", "T_i_b", "model",
+          "time_offset"},
+         [&](const std::string& key, const YAML::Node& v) {
+           const std::string k = w + "." + key;
+           if (key == "update_rate") m.update_rate_hz = d.positive(v, k);
+           if (key == "gyroscope_noise_density") m.gyroscope_noise_density = d.positive(v, k);
+           if (key == "gyroscope_random_walk") m.gyroscope_random_walk = d.positive(v, k);
+           if (key == "accelerometer_noise_density")
+             m.accelerometer_noise_density = d.positive(v, k);
+           if (key == "accelerometer_random_walk") m.accelerometer_random_walk = d.positive(v, k);
+           seen.insert(key);
+         });
+  for (const char* key : {"gyroscope_noise_density", "gyroscope_random_walk",
+                          "accelerometer_noise_density", "accelerometer_random_walk"})
+    if (!seen.count(key)) d.fail(imu, "missing key " + w + "." + key);
+  return m;
+}
+
+GnssCalibration read_gnss(const Doc& d, const YAML::Node& n, const std::string& w) {
+  GnssCalibration g;
+  bool have = false;
+  d.each(n, w, {"p_imu_antenna"}, [&](const std::string& key, const YAML::Node& v) {
+    const auto p = d.numbers(v, w + "." + key, 3);
+    g.p_imu_antenna = Eigen::Vector3d(p[0], p[1], p[2]);
+    have = true;
+  });
+  if (!have) d.fail(n, "missing key " + w + ".p_imu_antenna");
+  return g;
+}
+
+MagCalibration read_mag(const Doc& d, const YAML::Node& n, const std::string& w) {
+  MagCalibration m;
+  if (n.IsNull()) return m;
+  d.each(n, w, {"declination_deg"}, [&](const std::string& key, const YAML::Node& v) {
+    m.declination_deg = d.finite(v, w + "." + key);
+    if (std::abs(*m.declination_deg) > 180) d.fail(v, w + "." + key + ": must be within ±180");
+  });
+  return m;
+}
+
+fs::path relative_to(const fs::path& config_file, const fs::path& p) {
+  if (p.is_absolute()) return p;
+  return config_file.parent_path() / p;
+}
+
+/// Kalibr camchain.yaml (or camchain-imucam.yaml): the `cam0` block.
+CameraCalibration read_camchain(const fs::path& file) {
+  YAML::Node root;
+  const Doc d = load_doc(file, root, false);
+  if (!root.IsMap()) throw InputError(file, "not a Kalibr camchain (no mapping)");
+  const YAML::Node cam = root["cam0"];
+  if (!cam) d.fail(root, "missing key cam0 (a Kalibr camchain has cam0, cam1, ...)");
+  return read_camera(d, cam, "cam0");
+}
+
+/// Kalibr imu.yaml: `imu0:` as in Kalibr's results, or the flat file Kalibr reads.
+ImuNoiseModel read_kalibr_imu(const fs::path& file) {
+  YAML::Node root;
+  const Doc d = load_doc(file, root, false);
+  if (!root.IsMap()) throw InputError(file, "not a Kalibr imu.yaml (no mapping)");
+  if (const YAML::Node imu = root["imu0"]) return read_imu(d, imu, "imu0");
+  return read_imu(d, root, "imu");
+}
+
+IioDeviceConfig read_iio(const Doc& d, const YAML::Node& n, const std::string& w) {
+  IioDeviceConfig c;
+  const auto check_device = [&](const YAML::Node& v, const std::string& k) {
+    c.device = d.as<std::string>(v, k);
+    if (c.device.rfind("iio:device", 0) != 0 || c.device.size() == 10 ||
+        c.device.find_first_not_of("0123456789", 10) != std::string::npos)
+      d.fail(v, k + ": '" + c.device + "' is not an IIO device name such as iio:device0");
+  };
+  if (n.IsScalar()) {
+    check_device(n, w);
+    return c;
+  }
+  d.each(n, w, {"device", "name", "sampling_frequency", "buffer_length", "sysfs", "dev"},
+         [&](const std::string& key, const YAML::Node& v) {
+           const std::string k = w + "." + key;
+           if (key == "device") {
+             check_device(v, k);
+           } else if (key == "name") {
+             c.name = d.as<std::string>(v, k);
+             if (c.name.empty()) d.fail(v, k + ": must not be empty");
+           } else if (key == "sampling_frequency") {
+             c.sampling_frequency_hz = d.positive(v, k);
+           } else if (key == "buffer_length") {
+             const long len = d.as<long>(v, k);
+             if (len < 2 || len > 65536) d.fail(v, k + ": must be 2 ... 65536");
+             c.buffer_length = static_cast<unsigned>(len);
+           } else if (key == "sysfs" || key == "dev") {
+             const fs::path p = d.as<std::string>(v, k);
+             if (!p.is_absolute()) d.fail(v, k + ": must be an absolute path");
+             (key == "sysfs" ? c.sysfs : c.dev) = p;
+           }
+         });
+  const int ways = !c.device.empty() + !c.name.empty() + !c.sysfs.empty();
+  if (ways == 0) d.fail(n, w + ": give device (iio:deviceN), name, or sysfs");
+  if (ways > 1) d.fail(n, w + ": give only one of device, name and sysfs");
+  if (!c.sysfs.empty() && c.dev.empty()) d.fail(n, w + ": sysfs needs dev (the character device)");
+  return c;
+}
+
+void read_devices(const Doc& d, const YAML::Node& n, DevicesConfig& out) {
+  d.each(n, "devices", {"gnss0", "pps0", "imu0", "mag0", "cam0"},
+         [&](const std::string& key, const YAML::Node& v) {
+           const std::string w = "devices." + key;
+           if (key == "cam0") {
+             // Honest rather than silently ignored: there is no V4L2 driver yet.
+             d.fail(v, w + ": camera driver not implemented yet (remove devices.cam0; "
+                           "geoposed run uses GNSS, IMU and magnetometer only)");
+           } else if (key == "gnss0") {
+             GnssDeviceConfig g;
+             if (v.IsScalar()) {
+               g.device = d.as<std::string>(v, w);
+             } else {
+               d.each(v, w, {"device", "baud", "rtscts"},
+                      [&](const std::string& k2, const YAML::Node& v2) {
+                        const std::string k = w + "." + k2;
+                        if (k2 == "device") g.device = d.as<std::string>(v2, k);
+                        if (k2 == "baud") {
+                          static const std::set<int> rates = {4800,   9600,   19200,  38400, 57600,
+                                                              115200, 230400, 460800, 921600};
+                          g.baud = d.as<int>(v2, k);
+                          if (!rates.count(g.baud))
+                            d.fail(v2, k + ": " + std::to_string(g.baud) +
+                                           " is not a supported rate (4800 ... 921600)");
+                        }
+                        if (k2 == "rtscts") g.rtscts = d.as<bool>(v2, k);
+                      });
+             }
+             if (g.device.empty() || g.device.front() != '/')
+               d.fail(v, w + ".device: must be an absolute path such as /dev/ttyACM0");
+             out.gnss0 = g;
+           } else if (key == "pps0") {
+             PpsDeviceConfig p;
+             bool have_line = false;
+             d.each(v, w, {"chip", "line", "active_low"},
+                    [&](const std::string& k2, const YAML::Node& v2) {
+                      const std::string k = w + "." + k2;
+                      if (k2 == "chip") p.chip = d.as<std::string>(v2, k);
+                      if (k2 == "active_low") p.active_low = d.as<bool>(v2, k);
+                      if (k2 == "line") {
+                        const long line = d.as<long>(v2, k);
+                        if (line < 0 || line > 65535) d.fail(v2, k + ": must be 0 ... 65535");
+                        p.line = static_cast<unsigned>(line);
+                        have_line = true;
+                      }
+                    });
+             if (p.chip.empty()) d.fail(v, "missing key " + w + ".chip");
+             if (!have_line) d.fail(v, "missing key " + w + ".line");
+             out.pps0 = p;
+           } else {
+             (key == "imu0" ? out.imu0 : out.mag0) = read_iio(d, v, w);
+           }
+         });
+  if (out.pps0 && !out.gnss0)
+    d.fail(n["pps0"], "devices.pps0: needs devices.gnss0 (PPS marks the receiver's seconds)");
+}
+
+void read_calibration(const Doc& d, const YAML::Node& n, SessionCalibration& cal) {
+  d.each(n, "calibration", {"camchain", "imu", "cam0", "imu0", "gnss0", "mag0"},
+         [&](const std::string& key, const YAML::Node& v) {
+           const std::string w = "calibration." + key;
+           if (key == "camchain" || key == "imu") {
+             const fs::path p = relative_to(d.file, d.as<std::string>(v, w));
+             const char* block = key == "camchain" ? "cam0" : "imu0";
+             if (n[block])
+               d.fail(v, w + ": calibration." + block + " is given too; give one of them");
+             if (key == "camchain")
+               cal.cam0 = read_camchain(p);
+             else
+               cal.imu0 = read_kalibr_imu(p);
+           } else if (key == "cam0") {
+             cal.cam0 = read_camera(d, v, w);
+           } else if (key == "imu0") {
+             cal.imu0 = read_imu(d, v, w);
+           } else if (key == "gnss0") {
+             cal.gnss0 = read_gnss(d, v, w);
+           } else if (key == "mag0") {
+             cal.mag0 = read_mag(d, v, w);
+           }
+         });
+}
+
+Geodetic read_origin(const Doc& d, const YAML::Node& n) {
+  Geodetic g;
+  std::set<std::string> seen;
+  d.each(n, "origin", {"latitude_deg", "longitude_deg", "height_m"},
+         [&](const std::string& key, const YAML::Node& v) {
+           const double x = d.finite(v, "origin." + key);
+           if (key == "latitude_deg") {
+             if (std::abs(x) > 90) d.fail(v, "origin.latitude_deg: must be within ±90");
+             g.latitude_deg = x;
+           } else if (key == "longitude_deg") {
+             if (std::abs(x) > 180) d.fail(v, "origin.longitude_deg: must be within ±180");
+             g.longitude_deg = x;
+           } else {
+             g.height_m = x;
+           }
+           seen.insert(key);
+         });
+  for (const char* key : {"latitude_deg", "longitude_deg", "height_m"})
+    if (!seen.count(key)) d.fail(n, std::string("missing key origin.") + key);
+  return g;
+}
+
+}  // namespace
+
+PipelineConfig parse_pipeline_config(const std::string& yaml, const fs::path& file) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::ParserException& e) {
+    throw InputError(file, static_cast<std::size_t>(e.mark.line + 1), e.msg);
+  }
+  PipelineConfig c;
+  if (!root || root.IsNull()) return c;
+  const Doc d{file, true};
+  if (!root.IsMap()) d.fail(root, "the configuration must be a mapping");
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    const YAML::Node& v = kv.second;
+    if (key == "service" || key == "logging") {
+      continue;  // service::load_service_config
+    } else if (key == "fusion") {
+      continue;  // reserved for the fusion tuning; read elsewhere
+    } else if (key == "devices") {
+      if (!v.IsNull()) read_devices(d, v, c.devices);
+    } else if (key == "calibration") {
+      if (!v.IsNull()) read_calibration(d, v, c.calibration);
+    } else if (key == "origin") {
+      c.origin = read_origin(d, v);
+    } else {
+      d.fail(kv.first, "unknown key " + key +
+                           " (top level: service, logging, devices, calibration, origin, fusion)");
+    }
+  }
+  return c;
+}
+
+PipelineConfig load_pipeline_config(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file, "cannot read the configuration file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_pipeline_config(ss.str(), file);
+}
+
+SessionCalibration merge_calibration(const SessionCalibration& session,
+                                     const SessionCalibration& config) {
+  SessionCalibration m = session;
+  if (!m.cam0)
+    m.cam0 = config.cam0;
+  else if (config.cam0 && m.cam0->rate_hz == 0)
+    m.cam0->rate_hz = config.cam0->rate_hz;
+  if (!m.imu0)
+    m.imu0 = config.imu0;
+  else if (config.imu0 && m.imu0->update_rate_hz == 0)
+    m.imu0->update_rate_hz = config.imu0->update_rate_hz;
+  if (!m.gnss0) m.gnss0 = config.gnss0;
+  if (!m.mag0)
+    m.mag0 = config.mag0;
+  else if (config.mag0 && !m.mag0->declination_deg)
+    m.mag0->declination_deg = config.mag0->declination_deg;
+  return m;
+}
+
+}  // namespace geoposed::pipeline
