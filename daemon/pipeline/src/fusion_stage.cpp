@@ -10,6 +10,18 @@ drivers::nmea::EpochAssemblerConfig with_idle_completion(drivers::nmea::EpochAss
 }
 }  // namespace
 
+const char* to_string(OriginSource source) {
+  switch (source) {
+    case OriginSource::kSession:
+      return "session";
+    case OriginSource::kFirstFix:
+      return "first_gnss_fix";
+    case OriginSource::kConfig:
+      return "config";
+  }
+  return "";
+}
+
 FusionStage::FusionStage(FusionStageConfig config, PoseSink& sink)
     : config_(std::move(config)), sink_(sink), nmea_(with_idle_completion(config_.nmea)) {
   if (config_.calibration.cam0) {
@@ -17,7 +29,7 @@ FusionStage::FusionStage(FusionStageConfig config, PoseSink& sink)
     timeshift_cam_imu_ns_ = from_seconds(config_.calibration.cam0->timeshift_cam_imu_s);
   }
   if (config_.origin) {
-    origin_source_ = OriginSource::kSession;
+    origin_source_ = config_.origin_source;
     start_estimator(*config_.origin);
   }
 }

@@ -8,6 +8,7 @@
 #include "geoposed/core/session_reader.hpp"
 #include "geoposed/core/tum.hpp"
 #include "geoposed/pipeline/bounded_queue.hpp"
+#include "geoposed/pipeline/fanout_sink.hpp"
 #include "geoposed/pipeline/pacer.hpp"
 #include "geoposed/pipeline/replay_outputs.hpp"
 
@@ -18,24 +19,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
-
-/// Hands every output to several sinks, in order.
-class FanoutSink : public PoseSink {
- public:
-  explicit FanoutSink(std::vector<PoseSink*> sinks) : sinks_(std::move(sinks)) {}
-  void on_filter_pose(const PoseEstimate& b, const fusion::FilterState& x) override {
-    for (PoseSink* s : sinks_) s->on_filter_pose(b, x);
-  }
-  void on_camera_pose(const CameraFrame& f, const PoseEstimate& c) override {
-    for (PoseSink* s : sinks_) s->on_camera_pose(f, c);
-  }
-  void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p) override {
-    for (PoseSink* s : sinks_) s->on_gnss_fix(fix, p);
-  }
-
- private:
-  std::vector<PoseSink*> sinks_;
-};
 
 /// The reader side: next sample in session order, paced; ground truth is not read.
 class ReplaySource {
@@ -101,8 +84,13 @@ ReplayResult run_replay(const ReplayOptions& options) {
   SessionLayout layout = open_session(options.session);
 
   FusionStageConfig config;
-  config.calibration = layout.metadata.calibration;
+  config.calibration =
+      merge_calibration(layout.metadata.calibration, options.config_calibration);
   config.origin = layout.metadata.origin;
+  if (!config.origin && options.config_origin) {
+    config.origin = options.config_origin;
+    config.origin_source = OriginSource::kConfig;
+  }
   config.tune = options.tune;
 
   ReplayOutputs outputs;
@@ -172,8 +160,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
                    {"height_m", result.origin.height_m}};
   else
     j["origin"] = nullptr;
-  j["origin_source"] =
-      result.origin_source == OriginSource::kSession ? "session" : "first_gnss_fix";
+  j["origin_source"] = to_string(result.origin_source);
   j["session"] = options.session.string();
   j["session_duration_s"] = result.session_duration_s;
   j["wall_time_s"] = result.wall_time_s;

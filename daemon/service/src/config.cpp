@@ -45,6 +45,7 @@ ServiceConfig parse_service_config(const std::string& yaml, const std::filesyste
         p.socket_path = get<std::string>(v, name, file);
         if (p.socket_path.empty() || p.socket_path.front() != '/')
           throw InputError(file, line_of(v), name + ": must be an absolute path");
+        c.socket_given = true;
       } else if (key == "socket_mode") {
         const std::string m = get<std::string>(v, name, file);
         std::size_t used = 0;
@@ -67,6 +68,7 @@ ServiceConfig parse_service_config(const std::string& yaml, const std::filesyste
           throw InputError(
               file, line_of(v),
               name + ": '" + p.gpsd_address + "' is not HOST:PORT or an absolute path");
+        c.gpsd_given = !p.gpsd_address.empty();
       } else if (key == "gpsd_rate_hz") {
         p.gpsd_rate_hz = get<double>(v, name, file);
         if (!(p.gpsd_rate_hz > 0)) throw InputError(file, line_of(v), name + ": must be > 0");

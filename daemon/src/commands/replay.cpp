@@ -7,7 +7,10 @@
 #include "commands.hpp"
 #include "geoposed/core/error.hpp"
 #include "geoposed/pipeline/pacer.hpp"
+#include "geoposed/pipeline/pipeline_config.hpp"
 #include "geoposed/pipeline/replay.hpp"
+#include "geoposed/service/config.hpp"
+#include "geoposed/service/logging.hpp"
 #include "geoposed/service/notifier.hpp"
 #include "geoposed/service/publisher.hpp"
 #include "publishing_sink.hpp"
@@ -37,11 +40,25 @@ int run_replay_command(const ReplayArgs& a) {
   }
   o.slam = !a.no_slam;
   o.sequential = a.sequential;
-  if (!a.config.empty()) {
-    std::cerr << "geoposed replay: --config: configuration files are not supported yet\n";
-    return 2;
-  }
   try {
+    // --config: the service's file. Session calibration wins; the file fills in what the
+    // session lacks (and its origin when the session has none). Its socket/gpsd apply
+    // unless --socket/--gpsd are given; replay serves only when one of them is set.
+    service::PublisherConfig pc;
+    pc.socket_path.clear();  // none unless given (--gpsd alone serves only gpsd)
+    bool serve = !a.socket.empty() || !a.gpsd.empty();
+    if (!a.config.empty()) {
+      const service::ServiceConfig sc = service::load_service_config(a.config);
+      const pipeline::PipelineConfig pl = pipeline::load_pipeline_config(a.config);
+      service::configure_logging(sc.log_level);
+      pc = sc.publisher;
+      if (!sc.socket_given) pc.socket_path.clear();
+      serve = serve || sc.socket_given || sc.gpsd_given;
+      o.config_calibration = pl.calibration;
+      o.config_origin = pl.origin;
+    }
+    if (!a.socket.empty()) pc.socket_path = a.socket;
+    if (!a.gpsd.empty()) pc.gpsd_address = a.gpsd;
     if (o.slam)
       std::cerr << "geoposed replay: note: the SLAM back end is not implemented yet; "
                    "running fusion only (as with --no-slam)\n";
@@ -49,16 +66,17 @@ int run_replay_command(const ReplayArgs& a) {
     std::unique_ptr<service::Publisher> publisher;
     std::unique_ptr<PublishingSink> publishing;
     service::Notifier notifier;
-    if (!a.socket.empty() || !a.gpsd.empty()) {
-      service::PublisherConfig pc;
-      pc.socket_path = a.socket;
-      pc.gpsd_address = a.gpsd;
+    if (serve) {
       pc.software_version = GEOPOSED_VERSION;
       publisher = std::make_unique<service::Publisher>(pc);
       publisher->start();
       const SessionLayout layout = open_session(o.session);
-      if (layout.metadata.calibration.cam0) publisher->publish(*layout.metadata.calibration.cam0);
-      publishing = std::make_unique<PublishingSink>(*publisher, notifier, layout.metadata.origin);
+      const SessionCalibration cal =
+          pipeline::merge_calibration(layout.metadata.calibration, o.config_calibration);
+      if (cal.cam0) publisher->publish(*cal.cam0);
+      publishing = std::make_unique<PublishingSink>(
+          *publisher, notifier,
+          layout.metadata.origin ? layout.metadata.origin : o.config_origin);
       o.extra_sinks.push_back(publishing.get());
       notifier.ready();
       notifier.status("replaying " + a.session);
@@ -92,7 +110,10 @@ void register_replay(CLI::App& app, int& exit_code) {
   cmd->add_option("--speed", args->speed,
                   "Replay at F times real time; 'max' (default) as fast as possible. "
                   "Results do not depend on it.");
-  cmd->add_option("--config", args->config, "Service configuration file");
+  cmd->add_option("--config", args->config,
+                  "The service's configuration file: its calibration fills in what the session "
+                  "lacks (session.yaml wins), its origin applies when the session has none, "
+                  "its service.socket/gpsd apply unless --socket/--gpsd are given");
   cmd->add_option("--socket", args->socket, "Serve clients on this socket while replaying");
   cmd->add_option("--gpsd", args->gpsd, "Also serve the gpsd-compatible protocol on ADDR");
   cmd->add_flag("--no-slam", args->no_slam, "Fusion only (GNSS + IMU + magnetometer)");

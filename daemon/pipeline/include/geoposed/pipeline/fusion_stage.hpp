@@ -40,11 +40,15 @@ class PoseSink {
 };
 
 /// Where the world frame's origin came from.
-enum class OriginSource { kSession, kFirstFix };
+enum class OriginSource { kSession, kFirstFix, kConfig };
+
+/// "session", "first_gnss_fix", "config" (summary.json's origin_source).
+const char* to_string(OriginSource source);
 
 struct FusionStageConfig {
   SessionCalibration calibration;
   std::optional<Geodetic> origin;  ///< session origin; else the first valid fix sets it
+  OriginSource origin_source = OriginSource::kSession;  ///< where `origin` came from
   drivers::nmea::EpochAssemblerConfig nmea;
   /// Applied on top of EstimatorConfig::from_calibration (tuning hook for --config).
   std::function<void(fusion::EstimatorConfig&)> tune;

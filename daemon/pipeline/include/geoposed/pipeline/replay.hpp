@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "geoposed/pipeline/fusion_stage.hpp"
+#include "geoposed/pipeline/pipeline_config.hpp"
 
 namespace geoposed::pipeline {
 
@@ -28,6 +29,10 @@ struct ReplayOptions {
   bool sequential = false;
   std::size_t queue_capacity = 1024;
   std::function<void(fusion::EstimatorConfig&)> tune;
+  /// From --config: calibration blocks and values the session lacks (the session's
+  /// win, see merge_calibration), and the origin when the session has none.
+  SessionCalibration config_calibration;
+  std::optional<Geodetic> config_origin;
   std::vector<PoseSink*> extra_sinks;  ///< e.g. the socket publisher; called on the fusion thread
 };
 

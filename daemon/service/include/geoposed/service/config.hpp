@@ -13,6 +13,8 @@ namespace geoposed::service {
 struct ServiceConfig {
   PublisherConfig publisher;
   std::string log_level = "info";
+  bool socket_given = false;  ///< the file sets service.socket (replay serves only then)
+  bool gpsd_given = false;    ///< the file sets a non-empty service.gpsd
 };
 
 /// Reads FILE. Throws InputError("FILE:LINE: service.KEY: ...") on a bad key or value.

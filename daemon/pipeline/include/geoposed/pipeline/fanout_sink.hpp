@@ -1,0 +1,28 @@
+#pragma once
+// FanoutSink: hands every output of the fusion stage to several sinks, in order (the
+// result files and the publisher in replay; the publisher and the status in `run`).
+
+#include <vector>
+
+#include "geoposed/pipeline/fusion_stage.hpp"
+
+namespace geoposed::pipeline {
+
+class FanoutSink : public PoseSink {
+ public:
+  explicit FanoutSink(std::vector<PoseSink*> sinks) : sinks_(std::move(sinks)) {}
+  void on_filter_pose(const PoseEstimate& b, const fusion::FilterState& x) override {
+    for (PoseSink* s : sinks_) s->on_filter_pose(b, x);
+  }
+  void on_camera_pose(const CameraFrame& f, const PoseEstimate& c) override {
+    for (PoseSink* s : sinks_) s->on_camera_pose(f, c);
+  }
+  void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p) override {
+    for (PoseSink* s : sinks_) s->on_gnss_fix(fix, p);
+  }
+
+ private:
+  std::vector<PoseSink*> sinks_;
+};
+
+}  // namespace geoposed::pipeline
