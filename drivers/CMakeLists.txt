@@ -3,7 +3,8 @@
 # geoposed::nmea     NMEA parser, epoch assembler, covariance and clock model, TPV JSON:
 #                    pure code without OS dependencies, shared by the live driver,
 #                    `geoposed gnss decode` and replay.
-# geoposed::drivers  the devices: serial port (termios), PPS (libgpiod), GnssDriver thread.
+# geoposed::drivers  the devices: serial port (termios), PPS (libgpiod), GnssDriver thread,
+#                    IIO IMU/magnetometer (IioImuDriver thread).
 add_library(geoposed_nmea
   src/nmea/parser.cpp
   src/nmea/epoch_assembler.cpp
@@ -19,6 +20,8 @@ add_library(geoposed_drivers
   src/serial_port.cpp
   src/gpiod_pps_source.cpp
   src/gnss_driver.cpp
+  src/iio_scan.cpp
+  src/iio_imu_driver.cpp
 )
 add_library(geoposed::drivers ALIAS geoposed_drivers)
 target_include_directories(geoposed_drivers PUBLIC include)

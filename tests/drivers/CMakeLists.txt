@@ -21,3 +21,7 @@ if(GEOPOSED_BUILD_BENCHMARKS)
   add_executable(geoposed_nmea_bench nmea_decode_bench.cpp)
   target_link_libraries(geoposed_nmea_bench PRIVATE geoposed::nmea benchmark::benchmark)
 endif()
+
+geoposed_test(iio_driver_tests
+  SOURCES iio_scan_test.cpp iio_imu_driver_test.cpp iio_hardware_test.cpp
+  LIBS geoposed::drivers)
