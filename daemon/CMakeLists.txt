@@ -12,12 +12,14 @@ add_library(geoposed_commands STATIC
   src/commands/bench.cpp
   src/commands/simulate.cpp
   src/commands/replay.cpp
+  src/commands/run.cpp
 )
 target_include_directories(geoposed_commands PUBLIC src)
 target_link_libraries(geoposed_commands
   PUBLIC geoposed::core geoposed::bench geoposed::simulate CLI11::CLI11
          nlohmann_json::nlohmann_json
-  PRIVATE geoposed::nmea geoposed::pipeline geoposed::service spdlog::spdlog fmt::fmt)
+  PRIVATE geoposed::nmea geoposed::drivers geoposed::pipeline geoposed::service spdlog::spdlog
+          fmt::fmt yaml-cpp)
 target_compile_definitions(geoposed_commands PUBLIC GEOPOSED_VERSION="${PROJECT_VERSION}")
 
 add_executable(geoposed src/main.cpp)

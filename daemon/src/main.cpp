@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   geoposed::commands::register_bench(app, exit_code);
   geoposed::commands::register_simulate(app, exit_code);
   geoposed::commands::register_replay(app, exit_code);
+  geoposed::commands::register_run(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

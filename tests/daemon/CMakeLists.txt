@@ -7,3 +7,7 @@ target_compile_definitions(pipeline_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 add_subdirectory(service)
 
+# `geoposed run` as a process on fake devices (a pty, fake IIO trees with FIFOs).
+geoposed_test(run_process_tests SOURCES run_process_test.cpp
+  LIBS geoposed::core nlohmann_json::nlohmann_json geoposed_service_test_support util)
+target_include_directories(run_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)

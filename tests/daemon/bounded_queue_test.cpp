@@ -90,5 +90,22 @@ TEST(BoundedQueue, ManyProducersLoseNothing) {
   EXPECT_EQ(q.size(), 0u);
 }
 
+TEST(BoundedQueue, PopForTellsTimeoutFromClosed) {
+  BoundedQueue<int> q(4);
+  bool timed_out = false;
+  EXPECT_FALSE(q.pop_for(std::chrono::milliseconds(5), timed_out));
+  EXPECT_TRUE(timed_out);
+  q.push(7);
+  const auto v = q.pop_for(std::chrono::milliseconds(5), timed_out);
+  ASSERT_TRUE(v);
+  EXPECT_EQ(*v, 7);
+  EXPECT_FALSE(timed_out);
+  q.push(8);
+  q.close();
+  EXPECT_EQ(*q.pop_for(std::chrono::milliseconds(5), timed_out), 8);  // drained after close
+  EXPECT_FALSE(q.pop_for(std::chrono::milliseconds(5), timed_out));
+  EXPECT_FALSE(timed_out);  // closed and empty, not a timeout
+}
+
 }  // namespace
 }  // namespace geoposed::pipeline

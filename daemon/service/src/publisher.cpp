@@ -47,7 +47,8 @@ struct CalibrationItem {
   CameraCalibration calibration;
   std::string name;
 };
-using Item = std::variant<Geodetic, PoseEstimate, GnssFix, CalibrationItem, StatusReport>;
+using Item =
+    std::variant<Geodetic, PoseEstimate, GnssFix, CalibrationItem, StatusReport, PublisherLimits>;
 
 std::string errno_text() { return std::strerror(errno); }
 
@@ -756,6 +757,11 @@ struct Publisher::Impl {
   }
 
   void handle(StatusReport& s) { status = std::move(s); }
+  void handle(PublisherLimits& l) {
+    cfg.gpsd_rate_hz = l.gpsd_rate_hz;
+    cfg.client_queue_frames = std::max<std::size_t>(2, l.client_queue_frames);
+    cfg.status_period_s = l.status_period_s;
+  }
 
   void drain() {
     std::deque<Item> items;
@@ -798,9 +804,11 @@ struct Publisher::Impl {
 
   void run() {
     epoll_event events[64];
-    const auto period = std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double>(cfg.status_period_s > 0 ? cfg.status_period_s : 1.0));
-    auto next_status = Clock::now() + period;
+    const auto period = [this] {
+      return std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(cfg.status_period_s > 0 ? cfg.status_period_s : 1.0));
+    };
+    auto next_status = Clock::now() + period();
     while (!stopping.load()) {
       const auto now = Clock::now();
       const int timeout_ms = static_cast<int>(std::max<std::int64_t>(
@@ -813,7 +821,7 @@ struct Publisher::Impl {
       for (int i = 0; i < n; ++i) dispatch(events[i]);
       if (Clock::now() >= next_status) {
         send_status_to_subscribers();
-        next_status = Clock::now() + period;
+        next_status = Clock::now() + period();
       }
     }
     // Deliver what is already published, for a bounded time.
@@ -884,6 +892,7 @@ void Publisher::publish(const CameraCalibration& calibration, const std::string&
   impl_->push(CalibrationItem{calibration, camera_name});
 }
 void Publisher::publish(const StatusReport& status) { impl_->push(status); }
+void Publisher::set_limits(const PublisherLimits& limits) { impl_->push(limits); }
 
 PublisherStats Publisher::stats() const {
   PublisherStats s;

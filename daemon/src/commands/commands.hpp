@@ -18,5 +18,7 @@ void register_bench(CLI::App& app, int& exit_code);
 void register_simulate(CLI::App& app, int& exit_code);
 /// `geoposed replay SESSION [--out DIR] [--speed F] [--no-slam] ...`
 void register_replay(CLI::App& app, int& exit_code);
+/// `geoposed run --config FILE [--gpsd ADDR] [--socket PATH]`
+void register_run(CLI::App& app, int& exit_code);
 
 }  // namespace geoposed::commands

@@ -10,6 +10,7 @@
 // close() wakes everyone: pushes fail from then on, pops drain what is left and then
 // return nullopt. Invariant: size() <= capacity.
 
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
@@ -53,6 +54,20 @@ class BoundedQueue {
     std::unique_lock lock(mutex_);
     not_empty_.wait(lock, [&] { return closed_ || !items_.empty(); });
     if (items_.empty()) return std::nullopt;
+    T item = std::move(items_.front());
+    items_.pop_front();
+    not_full_.notify_one();
+    return item;
+  }
+
+  /// Waits up to `timeout` for an item. `timed_out` tells an empty wait (true) from a
+  /// closed, drained queue (false); both return nullopt.
+  template <typename Rep, typename Period>
+  std::optional<T> pop_for(std::chrono::duration<Rep, Period> timeout, bool& timed_out) {
+    std::unique_lock lock(mutex_);
+    timed_out = !not_empty_.wait_for(lock, timeout, [&] { return closed_ || !items_.empty(); });
+    if (items_.empty()) return std::nullopt;
+    timed_out = false;
     T item = std::move(items_.front());
     items_.pop_front();
     not_full_.notify_one();

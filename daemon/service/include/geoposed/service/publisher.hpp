@@ -66,6 +66,13 @@ struct StatusReport {
   std::vector<Sensor> sensors;
 };
 
+/// The limits that may change while the publisher runs (SIGHUP reload).
+struct PublisherLimits {
+  double gpsd_rate_hz = 10.0;
+  std::size_t client_queue_frames = 512;  ///< a longer queue sheds its excess as frames arrive
+  double status_period_s = 1.0;
+};
+
 struct PublisherStats {
   std::uint64_t published = 0;         ///< items handed over by the pipeline
   std::uint64_t handover_dropped = 0;  ///< dropped because the loop fell behind
@@ -100,6 +107,8 @@ class Publisher {
   void publish(const GnssFix& fix);
   void publish(const CameraCalibration& calibration, const std::string& camera_name = "cam0");
   void publish(const StatusReport& status);
+  /// New limits, applied on the loop thread in order with what was published before.
+  void set_limits(const PublisherLimits& limits);
 
   PublisherStats stats() const;
   /// The pose socket's path (as configured, or the activated socket's).

@@ -1,0 +1,78 @@
+#pragma once
+// LivePipeline: the live service's half of the pipeline (`geoposed run`).
+//
+//   driver threads (GNSS, PPS, IMU, magnetometer) --offer()--> BoundedQueue<Sample>
+//   fusion thread:  queue -> FusionStage -> sinks (the publisher)
+//
+// The same FusionStage and sinks as replay; only the source differs. Drivers offer()
+// with try_push: a full queue drops the sample (counted per kind) instead of stalling a
+// device read loop. The fusion thread calls `on_progress` after each sample and, when
+// no sample came, every `idle_progress` (it is alive and waiting, not hung): the
+// systemd watchdog is fed from there, so a hung estimator stops it. stop() closes the
+// queue, lets the fusion thread drain what is queued, completes the last GNSS epoch and
+// joins.
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <vector>
+
+#include "geoposed/pipeline/bounded_queue.hpp"
+#include "geoposed/pipeline/fanout_sink.hpp"
+#include "geoposed/pipeline/fusion_stage.hpp"
+
+namespace geoposed::pipeline {
+
+struct LiveOptions {
+  FusionStageConfig stage;
+  std::size_t queue_capacity = 4096;
+  std::vector<PoseSink*> sinks;       ///< called on the fusion thread
+  std::function<void()> on_progress;  ///< fusion thread: after each sample, and when idle
+  std::chrono::milliseconds idle_progress{500};
+};
+
+/// A snapshot of the pipeline's counters (taken under a lock; cheap).
+struct LiveStats {
+  FusionStageStats stage;
+  /// Samples offered and dropped (queue full), by kind: imu, mag, nmea, pps.
+  std::array<std::uint64_t, 4> offered{}, dropped{};
+  std::size_t queued = 0;
+  bool origin_known = false;
+  bool filter_initialised = false;
+};
+
+class LivePipeline {
+ public:
+  explicit LivePipeline(LiveOptions options);
+  ~LivePipeline();  ///< stop()
+  LivePipeline(const LivePipeline&) = delete;
+  LivePipeline& operator=(const LivePipeline&) = delete;
+
+  void start();
+  /// Any thread, never waits: queues the sample, or drops and counts it when full.
+  bool offer(Sample sample);
+  /// Drains, finishes the stage, joins. Idempotent.
+  void stop();
+
+  LiveStats stats() const;
+  enum Kind { kImu = 0, kMag = 1, kNmea = 2, kPps = 3 };
+
+ private:
+  void run();
+
+  LiveOptions options_;
+  FanoutSink fanout_;
+  BoundedQueue<Sample> queue_;
+  mutable std::mutex mutex_;  // guards stage_ (fusion thread) against stats()
+  FusionStage stage_;
+  std::array<std::uint64_t, 4> offered_{}, dropped_{};  // under counters_mutex_
+  mutable std::mutex counters_mutex_;
+  std::thread thread_;
+  bool stopped_ = false;
+};
+
+}  // namespace geoposed::pipeline
