@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 #include <pty.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -16,8 +18,10 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -186,6 +190,56 @@ class RunProcess : public ::testing::Test {
   std::atomic<bool> stop_{false};
 };
 
+/// Collects sd_notify datagrams on its own thread, as the service manager would.
+class NotifyListener {
+ public:
+  explicit NotifyListener(const fs::path& path) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
+    ok_ = fd_ >= 0 && ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    timeval tv{0, 50000};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    thread_ = std::thread([this] {
+      char buf[4096];
+      while (!stop_) {
+        const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+        if (n <= 0) continue;
+        std::lock_guard lock(mu_);
+        messages_.emplace_back(buf, static_cast<std::size_t>(n));
+      }
+    });
+  }
+  ~NotifyListener() {
+    stop_ = true;
+    thread_.join();
+    ::close(fd_);
+  }
+  bool ok() const { return ok_; }
+  /// Index of the first message at or after `from` that starts with `prefix`, or -1.
+  int find(const std::string& prefix, int from = 0) {
+    std::lock_guard lock(mu_);
+    for (std::size_t i = static_cast<std::size_t>(from); i < messages_.size(); ++i)
+      if (messages_[i].rfind(prefix, 0) == 0) return static_cast<int>(i);
+    return -1;
+  }
+  std::string all() {
+    std::lock_guard lock(mu_);
+    std::string s;
+    for (const auto& m : messages_) s += m + "\n";
+    return s;
+  }
+
+ private:
+  int fd_ = -1;
+  bool ok_ = false;
+  std::atomic<bool> stop_{false};
+  std::mutex mu_;
+  std::vector<std::string> messages_;
+  std::thread thread_;
+};
+
 bool wait_for_file(const fs::path& p, int timeout_ms) {
   for (int i = 0; i < timeout_ms / 20; ++i) {
     if (fs::exists(p)) return true;
@@ -196,7 +250,10 @@ bool wait_for_file(const fs::path& p, int timeout_ms) {
 
 TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   write_file(dir_ / "geoposed.yaml", config("info"));
-  Child server({GEOPOSED_BINARY, "run", "--config", (dir_ / "geoposed.yaml").string()});
+  NotifyListener notify(dir_ / "notify.sock");
+  ASSERT_TRUE(notify.ok());
+  Child server({GEOPOSED_BINARY, "run", "--config", (dir_ / "geoposed.yaml").string()},
+               {"NOTIFY_SOCKET=" + (dir_ / "notify.sock").string()});
   ASSERT_TRUE(wait_for_file(socket(), 5000)) << server.err();
   std::thread player([this] { play(); });
   struct StopPlayer {
@@ -235,6 +292,23 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
     }
   }
 
+  // The service manager was told: ready, a status line naming the sensors, watchdog
+  // beats (from the fusion thread's progress).
+  EXPECT_GE(notify.find("READY=1"), 0) << notify.all();
+  EXPECT_GE(notify.find("WATCHDOG=1"), 0) << notify.all();
+  EXPECT_GE(notify.find("STATUS=tracking"), 0) << notify.all();
+  EXPECT_NE(notify.all().find("imu0 "), std::string::npos) << notify.all();
+  // ... and so is a client asking for the status: per-sensor rates.
+  const auto status = run({GEOPOSECTL_BINARY, "--socket", socket(), "status", "--json"});
+  ASSERT_EQ(status.exit_code, 0) << status.err;
+  const json st = json::parse(status.out);
+  EXPECT_TRUE(st["filter_initialised"].get<bool>()) << status.out;
+  for (const char* sensor : {"gnss0", "imu0", "mag0"}) {
+    ASSERT_TRUE(st["sensors"].contains(sensor)) << status.out;
+    EXPECT_GT(st["sensors"][sensor]["rate_hz"].get<double>(), 0) << status.out;
+  }
+  EXPECT_NEAR(st["sensors"]["imu0"]["rate_hz"].get<double>(), 200, 60) << status.out;
+
   // SIGHUP: logging.level info -> debug is applied (and logged), status lines at debug
   // level appear from then on.
   EXPECT_EQ(server.err().find("status:"), std::string::npos) << "debug output at level info";
@@ -250,17 +324,22 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   }
   EXPECT_TRUE(reloaded) << server.err();
   EXPECT_TRUE(debug_seen) << server.err();
+  const int reloading = notify.find("RELOADING=1");
+  EXPECT_GE(reloading, 0) << notify.all();
+  EXPECT_GT(notify.find("READY=1", reloading), reloading) << notify.all();
 
   // SIGTERM: exit 0, socket removed.
   client.stop(SIGTERM);
   EXPECT_EQ(server.stop(SIGTERM), 0) << server.err();
   EXPECT_FALSE(fs::exists(socket())) << "socket not removed";
   EXPECT_NE(server.err().find("SIGTERM: stopping"), std::string::npos) << server.err();
+  EXPECT_GE(notify.find("STOPPING=1"), 0) << notify.all();
   EXPECT_NE(server.err().find("stopped:"), std::string::npos) << server.err();
   if (std::getenv("GEOPOSED_TEST_VERBOSE")) std::cerr << server.err();
 }
 
-TEST_F(RunProcess, ConfigurationErrorsAreNamed) {
+TEST(RunCli, ConfigurationErrorsAreNamed) {
+  TempDir dir_;
   write_file(dir_ / "geoposed.yaml", "devices:\n  cam0: /dev/video0\n");
   auto r = run({GEOPOSED_BINARY, "run", "--config", (dir_ / "geoposed.yaml").string()});
   EXPECT_EQ(r.exit_code, 1);
