@@ -266,11 +266,11 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   } stop_player{player, stop_};
 
   Child client({GEOPOSECTL_BINARY, "--socket", socket(), "watch", "--json", "--gnss"});
-  int fixes = 0, poses = 0;
+  int fixes = 0, poses = 0, imu_rate_steps = 0;
   std::int64_t last_pose_t = 0;
   const SessionLayout layout = open_session(dir_ / "s");
   const Geodetic origin = *layout.metadata.origin;
-  while (fixes < 3 || poses < 5) {
+  while (fixes < 3 || poses < 50) {
     const auto line = client.read_line(10000);
     ASSERT_TRUE(line) << "no more output from geoposectl; fixes " << fixes << ", poses " << poses
                       << "\nserver stderr:\n"
@@ -285,12 +285,18 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
       EXPECT_EQ(j["frame"], "body");
       EXPECT_TRUE(j["initialised"].get<bool>());
       EXPECT_GT(j["t_ns"].get<std::int64_t>(), last_pose_t);  // in order
+      // At the IMU rate: one pose per 5 ms IMU sample (the samples' own stamps).
+      if (last_pose_t &&
+          std::llabs(j["t_ns"].get<std::int64_t>() - last_pose_t - 5'000'000) < 500'000)
+        ++imu_rate_steps;
       last_pose_t = j["t_ns"].get<std::int64_t>();
       // Stamped on this host's monotonic clock, as the samples were: recent.
       EXPECT_LT(std::llabs(monotonic_now_ns() - last_pose_t), 3'000'000'000LL);
       ++poses;
     }
   }
+
+  EXPECT_GE(imu_rate_steps, 40) << "body poses are not at the IMU rate";
 
   // The service manager was told: ready, a status line naming the sensors, watchdog
   // beats (from the fusion thread's progress).

@@ -55,6 +55,13 @@ void FusionStage::process(const Sample& sample) {
       return;
     }
     estimator_->add_imu(*imu);
+    if (config_.imu_pose_every > 0 && estimator_->initialised() &&
+        ++imu_since_pose_ >= config_.imu_pose_every) {
+      imu_since_pose_ = 0;
+      const fusion::FilterState& x = estimator_->state();
+      sink_.on_filter_pose(fusion::Estimator::to_pose_estimate(x, true), x);
+      ++stats_.filter_poses;
+    }
   } else if (const auto* mag = std::get_if<MagSample>(&sample)) {
     ++stats_.mag_samples;
     if (estimator_) estimator_->add_mag(*mag);
@@ -104,7 +111,8 @@ void FusionStage::on_fix(const GnssFix& fix) {
   sink_.on_gnss_fix(fix, p_W);
   if (!estimator_) return;
   estimator_->add_gnss(fix);
-  if (fix.has_position() && estimator_->initialised()) emit_filter_pose(fix.t_ns);
+  if (fix.has_position() && estimator_->initialised() && config_.imu_pose_every == 0)
+    emit_filter_pose(fix.t_ns);
 }
 
 void FusionStage::emit_filter_pose(TimestampNs t) {

@@ -190,6 +190,7 @@ int run_service(const RunArgs& args) {
   lo.stage.calibration = cal;
   lo.stage.origin = config.pipeline.origin;
   lo.stage.origin_source = pipeline::OriginSource::kConfig;
+  lo.stage.imu_pose_every = 1;  // body poses at the IMU rate (clients decimate: --max-rate)
   lo.sinks = {&publishing};
   lo.on_progress = [&notifier] { notifier.watchdog(); };  // the fusion thread's progress
   pipeline::LivePipeline live(lo);

@@ -3,7 +3,8 @@
 //
 // It owns the NMEA epoch assembler (sentences -> GNSS fixes) and the estimator, feeds
 // them every sample in the order given, and reports what comes out to a PoseSink:
-// the fused body pose at every camera frame time and at every GNSS fix, the camera
+// the fused body pose at every camera frame time and at every GNSS fix (or, live, at
+// the IMU rate: FusionStageConfig::imu_pose_every), the camera
 // pose for every frame, and each GNSS fix. A plain single-threaded object: the same
 // samples in the same order give the same outputs, whatever thread runs it and however
 // fast; the pipeline guarantees that order (one producer, FIFO queue).
@@ -50,6 +51,10 @@ struct FusionStageConfig {
   std::optional<Geodetic> origin;  ///< session origin; else the first valid fix sets it
   OriginSource origin_source = OriginSource::kSession;  ///< where `origin` came from
   drivers::nmea::EpochAssemblerConfig nmea;
+  /// Live use (`geoposed run`): > 0 emits the body pose at every Nth IMU sample (the
+  /// latest state, so poses come in time order at the IMU rate) instead of at GNSS fix
+  /// times; 0 (replay) emits it at camera frame and GNSS fix times only.
+  unsigned imu_pose_every = 0;
   /// Applied on top of EstimatorConfig::from_calibration (tuning hook for --config).
   std::function<void(fusion::EstimatorConfig&)> tune;
 };
@@ -100,6 +105,7 @@ class FusionStage {
   Pose T_B_C_;
   DurationNs timeshift_cam_imu_ns_ = 0;
   std::vector<GnssFix> fixes_;  // scratch
+  unsigned imu_since_pose_ = 0;
   FusionStageStats stats_;
 };
 
