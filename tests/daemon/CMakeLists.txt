@@ -11,3 +11,7 @@ add_subdirectory(service)
 geoposed_test(run_process_tests SOURCES run_process_test.cpp
   LIBS geoposed::core nlohmann_json::nlohmann_json geoposed_service_test_support util)
 target_include_directories(run_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
+
+# Publisher::set_limits, as `geoposed run` applies it on SIGHUP.
+geoposed_test(publisher_limits_tests SOURCES publisher_limits_test.cpp
+  LIBS geoposed::service geoposed::core)
