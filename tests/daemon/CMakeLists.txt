@@ -15,3 +15,10 @@ target_include_directories(run_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 # Publisher::set_limits, as `geoposed run` applies it on SIGHUP.
 geoposed_test(publisher_limits_tests SOURCES publisher_limits_test.cpp
   LIBS geoposed::service geoposed::core)
+
+# Benchmark program (figures for docs/BENCHMARKS.md; not run by ctest): live latency of
+# `geoposed run` from an IIO record written to a client holding the fused pose.
+add_executable(run_latency_bench run_latency_bench.cpp)
+target_link_libraries(run_latency_bench PRIVATE geoposed::client geoposed::core
+  geoposed_service_test_support geoposed_test_support CLI11::CLI11 util)
+target_include_directories(run_latency_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
