@@ -114,11 +114,10 @@ void reload(const RunArgs& args, Loaded& current, service::Publisher& publisher)
     return;
   }
   std::vector<std::string> applied, restart;
-  if (next.service.log_level != current.service.log_level) {
-    spdlog::set_level(spdlog::level::from_str(next.service.log_level));
+  const bool level_changed = next.service.log_level != current.service.log_level;
+  if (level_changed)
     applied.push_back("logging.level " + current.service.log_level + " -> " +
                       next.service.log_level);
-  }
   const service::PublisherConfig &a = current.service.publisher, &b = next.service.publisher;
   if (a.gpsd_rate_hz != b.gpsd_rate_hz) applied.push_back("service.gpsd_rate_hz");
   if (a.client_queue_frames != b.client_queue_frames) applied.push_back("service.client_queue");
@@ -136,8 +135,10 @@ void reload(const RunArgs& args, Loaded& current, service::Publisher& publisher)
     for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
     return s.empty() ? std::string("nothing") : s;
   };
+  // Logged at the old level, then the new one applies (so lowering it is seen too).
   spdlog::info("reload: applied: {}; needs a restart (not applied): {}", join(applied),
                join(restart));
+  if (level_changed) spdlog::set_level(spdlog::level::from_str(next.service.log_level));
   // What was not applied stays as it runs, so a later reload compares against that.
   current.service.log_level = next.service.log_level;
   current.service.publisher.gpsd_rate_hz = b.gpsd_rate_hz;
