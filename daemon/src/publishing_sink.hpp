@@ -2,6 +2,8 @@
 // PublishingSink: the pipeline's outputs to the pose service (socket clients, gpsd
 // endpoint), plus systemd progress notifications. Called on the fusion thread; the
 // publisher never blocks it (see docs/service.md).
+//
+// Invariant: the body poses it publishes have strictly increasing times.
 
 #include "geoposed/pipeline/fusion_stage.hpp"
 #include "geoposed/service/notifier.hpp"
@@ -17,9 +19,15 @@ class PublishingSink : public pipeline::PoseSink {
     if (origin) publisher_.set_origin(*origin);
   }
 
+  /// The POSE stream is live: its times strictly increase. A body pose at or before the
+  /// newest one already sent (the pose at a GNSS fix, produced when the fix completes,
+  /// after poses at later camera or IMU times) is a re-estimate of the past: it goes to
+  /// filter.tum, not to clients, who would see the pose jump back in time.
   void on_filter_pose(const PoseEstimate& body, const fusion::FilterState&) override {
-    publisher_.publish(body);
     notifier_.watchdog();  // progress of the estimator thread, not a timer
+    if (last_body_t_ && body.t_ns <= *last_body_t_) return;
+    last_body_t_ = body.t_ns;
+    publisher_.publish(body);
   }
   void on_camera_pose(const CameraFrame&, const PoseEstimate& camera) override {
     publisher_.publish(camera);
@@ -36,6 +44,7 @@ class PublishingSink : public pipeline::PoseSink {
   service::Publisher& publisher_;
   service::Notifier& notifier_;
   bool origin_known_;
+  std::optional<TimestampNs> last_body_t_;
 };
 
 }  // namespace geoposed

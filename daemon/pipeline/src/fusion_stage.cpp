@@ -43,6 +43,13 @@ void FusionStage::process(const Sample& sample) {
       return;
     }
     estimator_->add_imu(*imu);
+    // (a sample the estimator rejected leaves its state at an older time: no pose)
+    if (config_.pose_at_imu && estimator_->initialised() &&
+        estimator_->state().x.t_ns == imu->t_ns) {
+      const fusion::FilterState& state = estimator_->state();
+      sink_.on_filter_pose(fusion::Estimator::to_pose_estimate(state, true), state);
+      ++stats_.filter_poses;
+    }
   } else if (const auto* mag = std::get_if<MagSample>(&sample)) {
     ++stats_.mag_samples;
     if (estimator_) estimator_->add_mag(*mag);

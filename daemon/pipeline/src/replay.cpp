@@ -104,6 +104,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
   config.calibration = layout.metadata.calibration;
   config.origin = layout.metadata.origin;
   config.tune = options.tune;
+  config.pose_at_imu = options.pose_at_imu;
 
   ReplayOutputs outputs;
   std::vector<PoseSink*> sinks{&outputs};
@@ -119,14 +120,21 @@ ReplayResult run_replay(const ReplayOptions& options) {
     fusion_busy_s += seconds_since(t0);
   };
 
+  const auto next = [&]() -> std::optional<Sample> {
+    if (options.stop && options.stop->load()) return std::nullopt;
+    std::optional<Sample> s = source.next();
+    if (s && options.on_enqueue) options.on_enqueue(*s);
+    return s;
+  };
+
   if (options.sequential) {
-    while (auto s = source.next()) fuse(*s);
+    while (auto s = next()) fuse(*s);
   } else {
     BoundedQueue<Sample> queue(options.queue_capacity);
     std::exception_ptr reader_error;
     std::thread reader([&] {
       try {
-        while (auto s = source.next())
+        while (auto s = next())
           if (!queue.push(std::move(*s))) break;
       } catch (...) {
         reader_error = std::current_exception();

@@ -213,7 +213,7 @@ struct Publisher::Impl {
 
   std::atomic<std::uint64_t> published{0}, handover_dropped{0}, client_dropped{0},
       error_disconnects{0};
-  std::atomic<std::uint32_t> nclients{0}, ngpsd{0}, nsubscribed{0};
+  std::atomic<std::uint32_t> nclients{0}, ngpsd{0}, nsubscribed{0}, ngpsd_watching{0};
 
   // ---- loop-thread state ----
   std::unordered_map<int, std::unique_ptr<Conn>> conns;
@@ -282,7 +282,7 @@ struct Publisher::Impl {
       }
       if (listen_fd >= 0) spdlog::info("pose socket from systemd: {}", sock_path);
     }
-    if (listen_fd < 0) {
+    if (listen_fd < 0 && !cfg.socket_path.empty()) {
       listen_fd = listen_unix(cfg.socket_path, cfg.socket_mode, cfg.socket_group);
       own_socket = true;
       sock_path = cfg.socket_path;
@@ -298,6 +298,7 @@ struct Publisher::Impl {
       }
       spdlog::info("gpsd-compatible endpoint: {}", gpsd_addr);
     }
+    if (listen_fd < 0 && gpsd_fd < 0) fail("no socket to serve: neither a pose socket nor gpsd");
   }
 
   void add_fd(int fd, std::uint32_t events) {
@@ -317,6 +318,7 @@ struct Publisher::Impl {
       spdlog::debug("{}: {}", c.name(), why);
     }
     if (c.streams.any()) nsubscribed.fetch_sub(1, std::memory_order_relaxed);
+    if (c.gpsd && c.watch) ngpsd_watching.fetch_sub(1, std::memory_order_relaxed);
     ::epoll_ctl(epfd, EPOLL_CTL_DEL, c.fd, nullptr);
     ::close(c.fd);
     (c.gpsd ? ngpsd : nclients).fetch_sub(1, std::memory_order_relaxed);
@@ -580,6 +582,9 @@ struct Publisher::Impl {
         flag("geoposed", c.ext);
         // gpsd: enabling without naming a format means JSON.
         if (c.watch && !before && !j.contains("json") && !j.contains("nmea") && !raw) c.json = true;
+        if (c.watch != before)
+          (c.watch ? ngpsd_watching.fetch_add(1, std::memory_order_relaxed)
+                   : ngpsd_watching.fetch_sub(1, std::memory_order_relaxed));
         if (c.watch && !reply(devices_json())) return false;
       }
       return reply(watch_json(c));
@@ -847,7 +852,7 @@ void Publisher::start() {
     if (d.epfd < 0 || d.evfd < 0) fail("epoll/eventfd: " + errno_text());
     d.open_sockets();
     d.add_fd(d.evfd, EPOLLIN);
-    d.add_fd(d.listen_fd, EPOLLIN);
+    if (d.listen_fd >= 0) d.add_fd(d.listen_fd, EPOLLIN);
     if (d.gpsd_fd >= 0) d.add_fd(d.gpsd_fd, EPOLLIN);
   } catch (...) {
     for (int* fd : {&d.epfd, &d.evfd, &d.listen_fd, &d.gpsd_fd}) {
@@ -894,6 +899,7 @@ PublisherStats Publisher::stats() const {
   s.clients = impl_->nclients.load();
   s.subscribed = impl_->nsubscribed.load();
   s.gpsd_clients = impl_->ngpsd.load();
+  s.gpsd_watching = impl_->ngpsd_watching.load();
   return s;
 }
 

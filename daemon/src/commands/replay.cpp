@@ -1,15 +1,21 @@
 // `geoposed replay SESSION [options]`: the whole pipeline on a recorded session
 // ("simulation mode"), per ../shared/spec/cli.md.
 
+#include <atomic>
+#include <chrono>
+#include <csignal>
 #include <iostream>
 #include <memory>
+#include <thread>
 
 #include "commands.hpp"
 #include "geoposed/core/error.hpp"
 #include "geoposed/pipeline/pacer.hpp"
 #include "geoposed/pipeline/replay.hpp"
+#include "geoposed/service/logging.hpp"
 #include "geoposed/service/notifier.hpp"
 #include "geoposed/service/publisher.hpp"
+#include "latency_trace.hpp"
 #include "publishing_sink.hpp"
 
 namespace geoposed::commands {
@@ -22,9 +28,58 @@ struct ReplayArgs {
   std::string config;
   std::string socket;
   std::string gpsd;
+  std::string latency_trace;
+  unsigned wait_clients = 0;
+  double linger_s = 0;
   bool no_slam = false;
   bool sequential = false;
+  bool imu_poses = false;
 };
+
+// SIGTERM / SIGINT: stop reading, process what was read, write the results, close the
+// sockets (a second signal kills as usual).
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+void on_stop_signal(int sig) {
+  g_stop.store(true);
+  std::signal(sig, SIG_DFL);
+}
+
+/// Clients counted by --wait-clients: pose-socket clients that subscribed to something,
+/// gpsd clients with ?WATCH enabled.
+std::uint32_t waiting_clients(const service::Publisher& p) {
+  const service::PublisherStats s = p.stats();
+  return s.subscribed + s.gpsd_watching;
+}
+
+void wait_for_clients(const service::Publisher& p, service::Notifier& notifier, unsigned n) {
+  using Clock = std::chrono::steady_clock;
+  std::uint32_t reported = ~0u;
+  auto next_log = Clock::now() + std::chrono::seconds(5);
+  while (!g_stop.load()) {
+    const std::uint32_t k = waiting_clients(p);
+    if (k >= n) return;
+    if (k != reported) {
+      notifier.status("waiting for clients: " + std::to_string(k) + " of " + std::to_string(n));
+      reported = k;
+    }
+    if (Clock::now() >= next_log) {
+      std::cerr << "geoposed replay: waiting for clients: " << k << " of " << n << " subscribed\n";
+      next_log = Clock::now() + std::chrono::seconds(5);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+/// --linger: serve until every client has gone, at most `seconds`, or a signal.
+void linger(const service::Publisher& p, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!g_stop.load() && std::chrono::steady_clock::now() < end) {
+    const service::PublisherStats s = p.stats();
+    if (s.clients + s.gpsd_clients == 0) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
 
 int run_replay_command(const ReplayArgs& a) {
   pipeline::ReplayOptions o;
@@ -37,6 +92,17 @@ int run_replay_command(const ReplayArgs& a) {
   }
   o.slam = !a.no_slam;
   o.sequential = a.sequential;
+  o.pose_at_imu = a.imu_poses;
+  o.stop = &g_stop;
+  const bool serving = !a.socket.empty() || !a.gpsd.empty();
+  if (!serving && (a.wait_clients > 0 || a.linger_s > 0)) {
+    std::cerr << "geoposed replay: --wait-clients and --linger need --socket or --gpsd\n";
+    return 2;
+  }
+  if (!(a.linger_s >= 0)) {
+    std::cerr << "geoposed replay: --linger: expected seconds >= 0\n";
+    return 2;
+  }
   if (!a.config.empty()) {
     std::cerr << "geoposed replay: --config: configuration files are not supported yet\n";
     return 2;
@@ -45,27 +111,48 @@ int run_replay_command(const ReplayArgs& a) {
     if (o.slam)
       std::cerr << "geoposed replay: note: the SLAM back end is not implemented yet; "
                    "running fusion only (as with --no-slam)\n";
+    service::configure_logging("info");  // stderr (or the journal): stdout is the summary
+    g_stop.store(false);
+    std::signal(SIGTERM, on_stop_signal);
+    std::signal(SIGINT, on_stop_signal);
     // --socket / --gpsd: serve clients exactly as the service does, while replaying.
     std::unique_ptr<service::Publisher> publisher;
     std::unique_ptr<PublishingSink> publishing;
     service::Notifier notifier;
-    if (!a.socket.empty() || !a.gpsd.empty()) {
+    if (serving) {
+      const SessionLayout layout = open_session(o.session);  // fail before serving
       service::PublisherConfig pc;
       pc.socket_path = a.socket;
       pc.gpsd_address = a.gpsd;
       pc.software_version = GEOPOSED_VERSION;
       publisher = std::make_unique<service::Publisher>(pc);
       publisher->start();
-      const SessionLayout layout = open_session(o.session);
+      if (!publisher->socket_path().empty())
+        std::cerr << "geoposed replay: serving poses on " << publisher->socket_path() << '\n';
+      if (!publisher->gpsd_address().empty())
+        std::cerr << "geoposed replay: gpsd endpoint on " << publisher->gpsd_address() << '\n';
+      notifier.ready();  // the sockets serve from here on
+      // Nothing is published before the clients asked for are there, so that each of
+      // them gets the whole stream (origin and calibration included).
+      if (a.wait_clients > 0) wait_for_clients(*publisher, notifier, a.wait_clients);
       if (layout.metadata.calibration.cam0) publisher->publish(*layout.metadata.calibration.cam0);
       publishing = std::make_unique<PublishingSink>(*publisher, notifier, layout.metadata.origin);
       o.extra_sinks.push_back(publishing.get());
-      notifier.ready();
       notifier.status("replaying " + a.session);
     }
+    std::unique_ptr<LatencyTrace> trace;
+    if (!a.latency_trace.empty()) {
+      trace = std::make_unique<LatencyTrace>();
+      o.extra_sinks.push_back(trace.get());  // after the publishing sink
+      o.on_enqueue = [t = trace.get()](const Sample& s) { t->on_enqueue(s); };
+    }
     const pipeline::ReplayResult r = pipeline::run_replay(o);
+    if (g_stop.load())
+      std::cerr << "geoposed replay: stopped by a signal; the results cover the samples read\n";
+    if (trace) trace->write(a.latency_trace);
     if (publisher) {
       notifier.status("replay finished");
+      if (a.linger_s > 0) linger(*publisher, a.linger_s);
       notifier.stopping();
       publisher->stop();
     }
@@ -98,6 +185,19 @@ void register_replay(CLI::App& app, int& exit_code) {
   cmd->add_flag("--no-slam", args->no_slam, "Fusion only (GNSS + IMU + magnetometer)");
   cmd->add_flag("--sequential", args->sequential,
                 "Run reader and fusion on one thread (same results; for checking that)");
+  cmd->add_flag("--imu-poses", args->imu_poses,
+                "Also output the fused body pose at every IMU sample (filter.tum and the "
+                "POSE stream), not only at camera frames and GNSS fixes");
+  cmd->add_option("--wait-clients", args->wait_clients,
+                  "With --socket/--gpsd: serve, but start replaying only once N clients "
+                  "are there (pose socket: subscribed; gpsd: ?WATCH enabled), so that each "
+                  "gets the whole stream");
+  cmd->add_option("--linger", args->linger_s,
+                  "With --socket/--gpsd: after the replay, keep serving until every client "
+                  "has disconnected, for at most S seconds");
+  cmd->add_option("--latency-trace", args->latency_trace,
+                  "Write FILE (CSV t_ns,enqueued_ns,published_ns, CLOCK_MONOTONIC): when "
+                  "each IMU sample entered the pipeline and its pose reached the publisher");
   cmd->callback([args, &exit_code] { exit_code = run_replay_command(*args); });
 }
 

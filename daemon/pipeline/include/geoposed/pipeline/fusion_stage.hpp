@@ -24,7 +24,7 @@
 namespace geoposed::pipeline {
 
 /// Receives the stage's outputs, in the order they are produced (live order: GNSS fix
-/// rows come late, after camera rows of later times).
+/// rows come late, after camera and IMU rows of later times).
 class PoseSink {
  public:
   virtual ~PoseSink() = default;
@@ -48,6 +48,9 @@ struct FusionStageConfig {
   drivers::nmea::EpochAssemblerConfig nmea;
   /// Applied on top of EstimatorConfig::from_calibration (tuning hook for --config).
   std::function<void(fusion::EstimatorConfig&)> tune;
+  /// Also report the body pose at every IMU sample once the filter is initialised (the
+  /// live, causal estimate at the newest sample: what a low-latency client wants).
+  bool pose_at_imu = false;
 };
 
 /// What the stage did, for summary.json.

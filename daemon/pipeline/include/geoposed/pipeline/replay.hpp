@@ -9,6 +9,7 @@
 // timing. `sequential` runs both stages on the calling thread instead (same results;
 // used to check exactly that).
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <functional>
@@ -29,6 +30,13 @@ struct ReplayOptions {
   std::size_t queue_capacity = 1024;
   std::function<void(fusion::EstimatorConfig&)> tune;
   std::vector<PoseSink*> extra_sinks;  ///< e.g. the socket publisher; called on the fusion thread
+  bool pose_at_imu = false;            ///< FusionStageConfig::pose_at_imu
+  /// Called on the reader thread with each sample just before it enters the queue (after
+  /// pacing): where a live driver would hand it over. For latency tracing; must be cheap.
+  std::function<void(const Sample&)> on_enqueue;
+  /// When set and true, reading stops as at the end of the session (SIGTERM): what was
+  /// read is processed and the result files are written.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct StageTiming {

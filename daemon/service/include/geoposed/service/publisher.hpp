@@ -35,6 +35,7 @@
 namespace geoposed::service {
 
 struct PublisherConfig {
+  /// The pose socket; empty: none (a gpsd endpoint only), unless one is socket-activated.
   std::string socket_path = "/run/geoposed/geoposed.sock";
   unsigned socket_mode = 0660;
   std::string socket_group;  ///< group name of the socket; empty: the process's group
@@ -71,9 +72,10 @@ struct PublisherStats {
   std::uint64_t handover_dropped = 0;  ///< dropped because the loop fell behind
   std::uint64_t client_dropped = 0;    ///< frames dropped from slow clients' queues
   std::uint64_t clients_disconnected_for_errors = 0;
-  std::uint32_t clients = 0;       ///< pose-socket clients now
-  std::uint32_t subscribed = 0;    ///< of those, clients with a non-empty subscription
-  std::uint32_t gpsd_clients = 0;  ///< gpsd clients now
+  std::uint32_t clients = 0;        ///< pose-socket clients now
+  std::uint32_t subscribed = 0;     ///< of those, clients with a non-empty subscription
+  std::uint32_t gpsd_clients = 0;   ///< gpsd clients now
+  std::uint32_t gpsd_watching = 0;  ///< of those, clients with ?WATCH enabled
 };
 
 class Publisher {
