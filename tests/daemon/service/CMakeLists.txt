@@ -39,3 +39,14 @@ target_compile_definitions(python_client_tests PRIVATE
   FAKE_PUBLISHER_BINARY="$<TARGET_FILE:fake_publisher>"
   GEOPOSED_PROTO_DIR="${PROJECT_SOURCE_DIR}/proto")
 add_dependencies(python_client_tests fake_publisher)
+
+# Issue 6's acceptance test with the real daemon (geoposed replay under
+# systemd-socket-activate; gpspipe against replay --gpsd).
+geoposed_test(replay_service_tests SOURCES replay_service_test.cpp
+  LIBS geoposed::client geoposed::core nlohmann_json::nlohmann_json geoposed_service_test_support)
+
+# Pipeline latency benchmark (figures for docs/BENCHMARKS.md; not run by ctest): the
+# real daemon (geoposed replay --latency-trace) and 16 clients.
+add_executable(pipeline_latency_bench pipeline_latency_bench.cpp)
+target_link_libraries(pipeline_latency_bench PRIVATE geoposed::client geoposed::core
+  geoposed_test_support geoposed_service_test_support CLI11::CLI11 geoposed::options)

@@ -110,6 +110,25 @@ const std::string& Child::err() {
   return err_buf_;
 }
 
+int Child::wait_exit(int timeout_ms) {
+  if (reaped_) return status_;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  int st = 0;
+  for (;;) {
+    while (read_line(1)) {
+    }
+    drain_err(0);
+    const pid_t r = waitpid(pid_, &st, WNOHANG);
+    if (r == pid_) break;
+    if (std::chrono::steady_clock::now() > deadline) return -1;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  drain_err(50);
+  reaped_ = true;
+  status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  return status_;
+}
+
 int Child::stop(int sig, int timeout_ms) {
   if (reaped_) return status_;
   kill(pid_, sig);

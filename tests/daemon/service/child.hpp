@@ -25,6 +25,9 @@ class Child {
   std::optional<std::string> wait_for(const std::string& prefix, int timeout_ms);
   /// Sends `sig`, waits for exit; returns the exit status (128 + signal if killed).
   int stop(int sig, int timeout_ms = 10000);
+  /// Waits for the child to exit by itself (reading its stdout meanwhile); returns the
+  /// exit status as stop() does, or -1 when it is still running after timeout_ms.
+  int wait_exit(int timeout_ms);
   /// Everything the child wrote to stderr so far (drains the pipe).
   const std::string& err();
   pid_t pid() const { return pid_; }
