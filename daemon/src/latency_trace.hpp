@@ -1,7 +1,8 @@
 #pragma once
 // LatencyTrace: for `replay --latency-trace FILE`, when each IMU sample entered the
 // pipeline (its hand-over to the bounded queue, after pacing) and when the body pose of
-// that sample's time was handed to the publisher, both on CLOCK_MONOTONIC. A client on
+// that sample's time was ready to be handed to the publisher (this sink runs just before
+// the publishing sink), both on CLOCK_MONOTONIC. A client on
 // the same machine that stamps each received pose with CLOCK_MONOTONIC gets the
 // end-to-end latency by joining on the pose time (tests/daemon/service/
 // pipeline_latency_bench.cpp does). Recording costs one clock read and one deque push
@@ -30,14 +31,14 @@ class LatencyTrace : public pipeline::PoseSink {
     if (const auto* imu = std::get_if<ImuSample>(&s))
       enqueued_.emplace_back(imu->t_ns, monotonic_now());
   }
-  /// Fusion thread, after the publishing sink: the pose has been handed to the publisher.
+  /// Fusion thread, just before the publishing sink: the pose is computed.
   void on_filter_pose(const PoseEstimate& body, const fusion::FilterState&) override {
     published_.emplace_back(body.t_ns, monotonic_now());
   }
   void on_camera_pose(const CameraFrame&, const PoseEstimate&) override {}
   void on_gnss_fix(const GnssFix&, const std::optional<Eigen::Vector3d>&) override {}
 
-  /// CSV `t_ns,enqueued_ns,published_ns`: one row per IMU sample; published_ns empty when
+  /// CSV `t_ns,enqueued_ns,pose_ns`: one row per IMU sample; pose_ns empty when
   /// no pose of that time was produced (filter not initialised yet).
   void write(const std::filesystem::path& path) const {
     std::unordered_map<TimestampNs, TimestampNs> published;
@@ -45,7 +46,7 @@ class LatencyTrace : public pipeline::PoseSink {
     for (const auto& [t, when] : published_) published.emplace(t, when);  // first one per t
     std::FILE* f = std::fopen(path.c_str(), "w");
     if (!f) throw InputError(path, "cannot write the latency trace");
-    std::fprintf(f, "t_ns,enqueued_ns,published_ns\n");
+    std::fprintf(f, "t_ns,enqueued_ns,pose_ns\n");
     for (const auto& [t, when] : enqueued_) {
       const auto it = published.find(t);
       if (it == published.end())

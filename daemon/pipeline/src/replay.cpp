@@ -107,8 +107,9 @@ ReplayResult run_replay(const ReplayOptions& options) {
   config.pose_at_imu = options.pose_at_imu;
 
   ReplayOutputs outputs;
-  std::vector<PoseSink*> sinks{&outputs};
-  sinks.insert(sinks.end(), options.extra_sinks.begin(), options.extra_sinks.end());
+  // The publishers first (latency), the result files (order does not matter to them) last.
+  std::vector<PoseSink*> sinks(options.extra_sinks.begin(), options.extra_sinks.end());
+  sinks.push_back(&outputs);
   FanoutSink fanout(sinks);
   FusionStage stage(config, fanout);
   ReplaySource source(layout, options.speed);

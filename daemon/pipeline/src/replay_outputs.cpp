@@ -38,7 +38,8 @@ void ReplayOutputs::write(const fs::path& dir) const {
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir, "cannot create output directory: " + ec.message());
 
-  const auto filter = sorted(filter_, [](const FilterRow& r) { return r.pose.t_ns; });
+  const auto filter = sorted(std::vector<FilterRow>(filter_.begin(), filter_.end()),
+                             [](const FilterRow& r) { return r.pose.t_ns; });
   std::vector<StampedPose> filter_poses;
   filter_poses.reserve(filter.size());
   for (const FilterRow& r : filter) filter_poses.push_back(r.pose);

@@ -143,7 +143,8 @@ int run_replay_command(const ReplayArgs& a) {
     std::unique_ptr<LatencyTrace> trace;
     if (!a.latency_trace.empty()) {
       trace = std::make_unique<LatencyTrace>();
-      o.extra_sinks.push_back(trace.get());  // after the publishing sink
+      // before the publishing sink: it stamps the pose as it is handed over
+      o.extra_sinks.insert(o.extra_sinks.begin(), trace.get());
       o.on_enqueue = [t = trace.get()](const Sample& s) { t->on_enqueue(s); };
     }
     const pipeline::ReplayResult r = pipeline::run_replay(o);
@@ -196,8 +197,9 @@ void register_replay(CLI::App& app, int& exit_code) {
                   "With --socket/--gpsd: after the replay, keep serving until every client "
                   "has disconnected, for at most S seconds");
   cmd->add_option("--latency-trace", args->latency_trace,
-                  "Write FILE (CSV t_ns,enqueued_ns,published_ns, CLOCK_MONOTONIC): when "
-                  "each IMU sample entered the pipeline and its pose reached the publisher");
+                  "Write FILE (CSV t_ns,enqueued_ns,pose_ns, CLOCK_MONOTONIC): when each "
+                  "IMU sample entered the pipeline and when its pose was handed to the "
+                  "publisher");
   cmd->callback([args, &exit_code] { exit_code = run_replay_command(*args); });
 }
 

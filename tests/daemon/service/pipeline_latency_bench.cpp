@@ -11,8 +11,9 @@
 // handed to the bounded queue (after pacing, where a live driver hands it over) and
 // when its pose was handed to the publisher; joining on the pose time gives
 //   total    = client received - sample enqueued
-//   pipeline = pose published  - sample enqueued   (queue wake-up + fusion)
-//   socket   = client received - pose published   (publisher loop + kernel + client)
+//   pipeline = pose handed over - sample enqueued  (queue wake-up + fusion)
+//   socket   = client received - pose handed over (hand-over, publisher loop wake-up and
+//              16 sends, kernel, client wake-up and decoding)
 //
 //   pipeline_latency_bench [--clients 16] [--duration 35] [--session DIR] [--speed 1]
 

@@ -5,6 +5,7 @@
 // (stable: equal times keep their production order), so every file is time-ordered
 // even though GNSS fixes are produced late.
 
+#include <deque>
 #include <filesystem>
 #include <vector>
 
@@ -30,7 +31,7 @@ class ReplayOutputs : public PoseSink {
     StampedPose pose;
     fusion::FilterState state;
   };
-  std::vector<FilterRow> filter_;
+  std::deque<FilterRow> filter_;  // a deque: growing never copies the rows (~2 KB each)
   std::vector<StampedPose> camera_;
   std::vector<StampedPose> gnss_;
 };
