@@ -59,10 +59,15 @@ int main(int argc, char** argv) {
   int n_clients = 16;
   double duration = 35;
   std::string session, speed = "1";
+  int worst = 0, rt_daemon = 0;
   app.add_option("--clients", n_clients, "clients connected before the stream starts");
   app.add_option("--duration", duration, "seconds of simulated session (without --session)");
   app.add_option("--session", session, "replay this session instead of simulating one");
   app.add_option("--speed", speed, "replay speed (1: real time, as live sensors deliver)");
+  app.add_option("--worst", worst, "also list the N slowest poses (time, client, stages)");
+  app.add_option("--rt-daemon", rt_daemon,
+                 "run the daemon under `chrt -f PRIO` (SCHED_FIFO; needs CAP_SYS_NICE), as "
+                 "systemd's CPUSchedulingPolicy=fifo would");
   CLI11_PARSE(app, argc, argv);
 
   testing::TempDir dir;
@@ -77,9 +82,21 @@ int main(int argc, char** argv) {
   }
   const auto sock = dir / "bench.sock";
   const auto trace_path = dir / "trace.csv";
-  testing::Child server({GEOPOSED_BINARY, "replay", session, "--no-slam", "--imu-poses", "--speed",
-                         speed, "--socket", sock.string(), "--wait-clients",
-                         std::to_string(n_clients), "--latency-trace", trace_path.string()});
+  std::vector<std::string> cmd{GEOPOSED_BINARY,
+                               "replay",
+                               session,
+                               "--no-slam",
+                               "--imu-poses",
+                               "--speed",
+                               speed,
+                               "--socket",
+                               sock.string(),
+                               "--wait-clients",
+                               std::to_string(n_clients),
+                               "--latency-trace",
+                               trace_path.string()};
+  if (rt_daemon > 0) cmd.insert(cmd.begin(), {"/usr/bin/chrt", "-f", std::to_string(rt_daemon)});
+  testing::Child server(cmd);
   for (int i = 0; i < 2000 && !std::filesystem::exists(sock); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   if (!std::filesystem::exists(sock)) {
@@ -135,8 +152,15 @@ int main(int argc, char** argv) {
   Stats total, pipeline, socket;
   for (const auto& [t, when] : trace) pipeline.add((when.second - when.first) * 1e-3);
   std::size_t unmatched = 0;
-  for (const auto& mine : received)
-    for (const auto& [t, now] : mine) {
+  struct Slow {
+    double total_us, pipeline_us;
+    TimestampNs t;
+    int client;
+  };
+  std::vector<Slow> slow;
+  const TimestampNs t0 = trace.empty() ? 0 : std::min_element(trace.begin(), trace.end())->first;
+  for (int c = 0; c < n_clients; ++c)
+    for (const auto& [t, now] : received[c]) {
       const auto it = trace.find(t);
       if (it == trace.end()) {
         ++unmatched;
@@ -144,7 +168,15 @@ int main(int argc, char** argv) {
       }
       total.add((now - it->second.first) * 1e-3);
       socket.add((now - it->second.second) * 1e-3);
+      if (worst > 0)
+        slow.push_back(
+            {(now - it->second.first) * 1e-3, (it->second.second - it->second.first) * 1e-3, t, c});
     }
+  std::sort(slow.begin(), slow.end(),
+            [](const Slow& a, const Slow& b) { return a.total_us > b.total_us; });
+  for (int i = 0; i < worst && i < static_cast<int>(slow.size()); ++i)
+    std::printf("slow: t %+.3f s client %2d total %9.1f us pipeline %9.1f us\n",
+                (slow[i].t - t0) * 1e-9, slow[i].client, slow[i].total_us, slow[i].pipeline_us);
   std::printf(
       "clients %d, %zu IMU samples (%zu with a pose), speed %s, %llu dropped, %zu unmatched\n",
       n_clients, imu_samples, trace.size(), speed.c_str(),
