@@ -211,7 +211,7 @@ TEST_F(ReplayService, SocketActivatedReplayServesSixteenClientsTheWholeStream) {
   if (!finished || filter.empty()) give_up = true;
   // A reader that never gets the last pose gives up after a generous time.
   std::thread watchdog([&] {
-    for (int k = 0; k < 600 && !give_up; ++k)
+    for (int k = 0; k < 300 && !give_up; ++k)
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     give_up = true;
   });
