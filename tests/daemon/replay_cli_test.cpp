@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -79,6 +80,48 @@ TEST_F(ReplayCli, SameInputsSameFilesWhateverThreadsOrSpeed) {
   }
 }
 
+TEST_F(ReplayCli, ImuPosesAddAPoseAtEveryImuSampleDeterministically) {
+  testing::TempDir plain, a, b;
+  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", plain.path().string(), "--no-slam"})
+                .exit_code,
+            0);
+  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", a.path().string(), "--no-slam",
+                 "--imu-poses"})
+                .exit_code,
+            0);
+  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", b.path().string(), "--no-slam",
+                 "--imu-poses", "--sequential", "--speed", "50"})
+                .exit_code,
+            0);
+  for (const char* f : {"filter.tum", "filter_cov.csv", "filter_state.csv"})
+    EXPECT_TRUE(read_file(a / f) == read_file(b / f)) << f << " differs (threads, speed)";
+  // Every row of the plain replay is still there (same values), and from the first pose
+  // on there is one at every IMU sample time.
+  const auto with = read_tum(a / "filter.tum");
+  const auto without = read_tum(plain / "filter.tum");
+  ASSERT_FALSE(without.empty());
+  ASSERT_GT(with.size(), without.size());
+  std::multimap<TimestampNs, std::string> rows;
+  for (const auto& r : with) rows.emplace(r.t_ns, format_tum_line(r));
+  for (const auto& r : without) {
+    const auto [lo, hi] = rows.equal_range(r.t_ns);
+    bool found = false;
+    for (auto it = lo; it != hi; ++it) found |= it->second == format_tum_line(r);
+    EXPECT_TRUE(found) << "row at " << r.t_ns << " changed with --imu-poses";
+  }
+  std::istringstream imu(read_file(std::filesystem::path(session()) / "imu0" / "data.csv"));
+  std::size_t imu_rows = 0, missing = 0;
+  for (std::string line; std::getline(imu, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    const TimestampNs t = std::stoll(line.substr(0, line.find(',')));
+    if (t < with.front().t_ns) continue;
+    ++imu_rows;
+    missing += rows.count(t) == 0;
+  }
+  EXPECT_GT(imu_rows, 1000u);
+  EXPECT_EQ(missing, 0u);
+}
+
 TEST_F(ReplayCli, BadArgumentsAndSessionsAreNamed) {
   testing::TempDir empty;
   auto r = run({GEOPOSED_BINARY, "replay", (empty / "nothing").string(), "--no-slam"});
@@ -87,6 +130,9 @@ TEST_F(ReplayCli, BadArgumentsAndSessionsAreNamed) {
   r = run({GEOPOSED_BINARY, "replay", session(), "--speed", "fast"});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--speed"), std::string::npos) << r.err;
+  r = run({GEOPOSED_BINARY, "replay", session(), "--wait-clients", "2"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--wait-clients"), std::string::npos) << r.err;
 }
 
 TEST_F(ReplayCli, ServesPosesOnItsSocketThatEqualFilterTum) {

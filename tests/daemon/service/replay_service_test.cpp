@@ -318,6 +318,33 @@ TEST_F(ReplayService, SocketActivatedReplayServesSixteenClientsTheWholeStream) {
   EXPECT_TRUE(notify.seen("STOPPING=1"));
 }
 
+TEST_F(ReplayService, SigtermStopsCleanlyWritingResultsAndRemovingTheSocket) {
+  testing::TempDir dir;
+  const auto sock = dir / "run" / "g.sock";
+  testing::NotifyListener notify(dir / "notify.sock");
+  ASSERT_TRUE(notify.ok());
+  // Real time: the 12 s session is far from over when the signal comes.
+  testing::Child server({GEOPOSED_BINARY, "replay", session(), "--no-slam", "--imu-poses", "--out",
+                         (dir / "out").string(), "--socket", sock.string(), "--speed", "1"},
+                        {"NOTIFY_SOCKET=" + (dir / "notify.sock").string()});
+  ASSERT_TRUE(wait_until([&] { return notify.seen("STATUS=replaying"); }, 20000)) << server.err();
+  EXPECT_TRUE(std::filesystem::exists(sock));
+  Client c = Client::connect(sock.string(), 20000);
+  c.subscribe({v1::STREAM_POSE});
+  EXPECT_EQ(server.stop(SIGTERM, 20000), 0) << server.err();
+  EXPECT_NE(server.err().find("stopped by a signal"), std::string::npos) << server.err();
+  EXPECT_TRUE(notify.seen("STOPPING=1"));
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(sock)));
+  // The results cover what was read: a summary and a filter.tum shorter than the session.
+  const json summary = json::parse(testing::read_file(dir / "out" / "summary.json"));
+  EXPECT_LT(summary["session_duration_s"].get<double>(), 11.0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "filter.tum"));
+  // The client was closed, not left hanging.
+  while (c.next(10000)) {
+  }
+  EXPECT_TRUE(c.closed());
+}
+
 // ---------------------------------------------------------------- gpsd clients
 
 std::vector<std::string> lines_of(const std::string& text) {
