@@ -55,11 +55,11 @@ void FusionStage::process(const Sample& sample) {
       return;
     }
     estimator_->add_imu(*imu);
-    if (config_.imu_pose_every > 0 && estimator_->initialised() &&
-        ++imu_since_pose_ >= config_.imu_pose_every) {
-      imu_since_pose_ = 0;
-      const fusion::FilterState& x = estimator_->state();
-      sink_.on_filter_pose(fusion::Estimator::to_pose_estimate(x, true), x);
+    // (a sample the estimator rejected leaves its state at an older time: no pose)
+    if (config_.pose_at_imu && estimator_->initialised() &&
+        estimator_->state().x.t_ns == imu->t_ns) {
+      const fusion::FilterState& state = estimator_->state();
+      sink_.on_filter_pose(fusion::Estimator::to_pose_estimate(state, true), state);
       ++stats_.filter_poses;
     }
   } else if (const auto* mag = std::get_if<MagSample>(&sample)) {
@@ -111,8 +111,7 @@ void FusionStage::on_fix(const GnssFix& fix) {
   sink_.on_gnss_fix(fix, p_W);
   if (!estimator_) return;
   estimator_->add_gnss(fix);
-  if (fix.has_position() && estimator_->initialised() && config_.imu_pose_every == 0)
-    emit_filter_pose(fix.t_ns);
+  if (fix.has_position() && estimator_->initialised()) emit_filter_pose(fix.t_ns);
 }
 
 void FusionStage::emit_filter_pose(TimestampNs t) {

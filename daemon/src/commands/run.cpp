@@ -11,9 +11,6 @@
 #include <fmt/format.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
-#include <sys/poll.h>
-#include <sys/signalfd.h>
-#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include <chrono>
@@ -34,6 +31,7 @@
 #include "geoposed/service/notifier.hpp"
 #include "geoposed/service/publisher.hpp"
 #include "publishing_sink.hpp"
+#include "signals.hpp"
 
 namespace geoposed::commands {
 namespace {
@@ -44,34 +42,6 @@ struct RunArgs {
   std::string config;
   std::string gpsd;
   std::string socket;
-};
-
-/// SIGTERM, SIGINT and SIGHUP, blocked for the whole process and read from a signalfd.
-class Signals {
- public:
-  Signals() {
-    sigemptyset(&set_);
-    for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&set_, s);
-    pthread_sigmask(SIG_BLOCK, &set_, &old_);  // threads started later inherit the mask
-    fd_ = ::signalfd(-1, &set_, SFD_CLOEXEC | SFD_NONBLOCK);
-    if (fd_ < 0) throw std::runtime_error("signalfd failed");
-  }
-  ~Signals() {
-    ::close(fd_);
-    pthread_sigmask(SIG_SETMASK, &old_, nullptr);
-  }
-  /// Waits up to `timeout_ms` for a signal; 0 when none came.
-  int wait(int timeout_ms) {
-    pollfd p{fd_, POLLIN, 0};
-    if (::poll(&p, 1, timeout_ms) <= 0) return 0;
-    signalfd_siginfo info{};
-    if (::read(fd_, &info, sizeof info) != static_cast<ssize_t>(sizeof info)) return 0;
-    return static_cast<int>(info.ssi_signo);
-  }
-
- private:
-  sigset_t set_{}, old_{};
-  int fd_ = -1;
 };
 
 /// The configuration as loaded, plus the raw sections that need a restart to change.
@@ -161,7 +131,8 @@ struct RateMeter {
 };
 
 int run_service(const RunArgs& args) {
-  Signals signals;  // first: every thread started below inherits the blocked mask
+  // SIGTERM, SIGINT and SIGHUP, blocked for the whole process and read from a signalfd.
+  SignalFd signals({SIGTERM, SIGINT, SIGHUP});  // first: threads started below inherit the mask
   Loaded config = load(args.config);
   service::configure_logging(config.service.log_level);
   const pipeline::DevicesConfig& dev = config.pipeline.devices;
@@ -191,7 +162,7 @@ int run_service(const RunArgs& args) {
   lo.stage.calibration = cal;
   lo.stage.origin = config.pipeline.origin;
   lo.stage.origin_source = pipeline::OriginSource::kConfig;
-  lo.stage.imu_pose_every = 1;  // body poses at the IMU rate (clients decimate: --max-rate)
+  lo.stage.pose_at_imu = true;  // body poses at the IMU rate (clients decimate: --max-rate)
   lo.sinks = {&publishing};
   lo.on_progress = [&notifier] { notifier.watchdog(); };  // the fusion thread's progress
   pipeline::LivePipeline live(lo);

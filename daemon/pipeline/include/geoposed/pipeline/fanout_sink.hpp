@@ -1,6 +1,6 @@
 #pragma once
-// FanoutSink: hands every output of the fusion stage to several sinks, in order (the
-// result files and the publisher in replay; the publisher and the status in `run`).
+// FanoutSink: hands every output of the fusion stage to several sinks, in order (in
+// replay the publishers first, for latency, then the result files; the publisher in `run`).
 
 #include <vector>
 
