@@ -1,4 +1,25 @@
 geoposed_test(cli_tests SOURCES session_info_cli_test.cpp replay_cli_test.cpp
+  replay_config_cli_test.cpp
   LIBS geoposed::core nlohmann_json::nlohmann_json)
-geoposed_test(pipeline_tests SOURCES bounded_queue_test.cpp pacer_test.cpp LIBS geoposed::pipeline)
+geoposed_test(pipeline_tests SOURCES bounded_queue_test.cpp pacer_test.cpp pipeline_config_test.cpp
+  live_pipeline_test.cpp
+  LIBS geoposed::pipeline)
+target_compile_definitions(pipeline_tests PRIVATE
+  GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 add_subdirectory(service)
+
+# `geoposed run` as a process on fake devices (a pty, fake IIO trees with FIFOs).
+geoposed_test(run_process_tests SOURCES run_process_test.cpp
+  LIBS geoposed::core nlohmann_json::nlohmann_json geoposed_service_test_support util)
+target_include_directories(run_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
+
+# Publisher::set_limits, as `geoposed run` applies it on SIGHUP.
+geoposed_test(publisher_limits_tests SOURCES publisher_limits_test.cpp
+  LIBS geoposed::service geoposed::core)
+
+# Benchmark program (figures for docs/BENCHMARKS.md; not run by ctest): live latency of
+# `geoposed run` from an IIO record written to a client holding the fused pose.
+add_executable(run_latency_bench run_latency_bench.cpp)
+target_link_libraries(run_latency_bench PRIVATE geoposed::client geoposed::core
+  geoposed_service_test_support geoposed_test_support CLI11::CLI11 util)
+target_include_directories(run_latency_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)

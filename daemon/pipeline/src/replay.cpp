@@ -8,6 +8,7 @@
 #include "geoposed/core/session_reader.hpp"
 #include "geoposed/core/tum.hpp"
 #include "geoposed/pipeline/bounded_queue.hpp"
+#include "geoposed/pipeline/fanout_sink.hpp"
 #include "geoposed/pipeline/pacer.hpp"
 #include "geoposed/pipeline/replay_outputs.hpp"
 
@@ -18,24 +19,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
-
-/// Hands every output to several sinks, in order.
-class FanoutSink : public PoseSink {
- public:
-  explicit FanoutSink(std::vector<PoseSink*> sinks) : sinks_(std::move(sinks)) {}
-  void on_filter_pose(const PoseEstimate& b, const fusion::FilterState& x) override {
-    for (PoseSink* s : sinks_) s->on_filter_pose(b, x);
-  }
-  void on_camera_pose(const CameraFrame& f, const PoseEstimate& c) override {
-    for (PoseSink* s : sinks_) s->on_camera_pose(f, c);
-  }
-  void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p) override {
-    for (PoseSink* s : sinks_) s->on_gnss_fix(fix, p);
-  }
-
- private:
-  std::vector<PoseSink*> sinks_;
-};
 
 /// The reader side: next sample in session order, paced; ground truth is not read.
 class ReplaySource {
@@ -101,13 +84,20 @@ ReplayResult run_replay(const ReplayOptions& options) {
   SessionLayout layout = open_session(options.session);
 
   FusionStageConfig config;
-  config.calibration = layout.metadata.calibration;
+  config.calibration =
+      merge_calibration(layout.metadata.calibration, options.config_calibration);
   config.origin = layout.metadata.origin;
+  if (!config.origin && options.config_origin) {
+    config.origin = options.config_origin;
+    config.origin_source = OriginSource::kConfig;
+  }
   config.tune = options.tune;
+  config.pose_at_imu = options.pose_at_imu;
 
   ReplayOutputs outputs;
-  std::vector<PoseSink*> sinks{&outputs};
-  sinks.insert(sinks.end(), options.extra_sinks.begin(), options.extra_sinks.end());
+  // The publishers first (latency), the result files (order does not matter to them) last.
+  std::vector<PoseSink*> sinks(options.extra_sinks.begin(), options.extra_sinks.end());
+  sinks.push_back(&outputs);
   FanoutSink fanout(sinks);
   FusionStage stage(config, fanout);
   ReplaySource source(layout, options.speed);
@@ -119,14 +109,21 @@ ReplayResult run_replay(const ReplayOptions& options) {
     fusion_busy_s += seconds_since(t0);
   };
 
+  const auto next = [&]() -> std::optional<Sample> {
+    if (options.stop && options.stop->load()) return std::nullopt;
+    std::optional<Sample> s = source.next();
+    if (s && options.on_enqueue) options.on_enqueue(*s);
+    return s;
+  };
+
   if (options.sequential) {
-    while (auto s = source.next()) fuse(*s);
+    while (auto s = next()) fuse(*s);
   } else {
     BoundedQueue<Sample> queue(options.queue_capacity);
     std::exception_ptr reader_error;
     std::thread reader([&] {
       try {
-        while (auto s = source.next())
+        while (auto s = next())
           if (!queue.push(std::move(*s))) break;
       } catch (...) {
         reader_error = std::current_exception();
@@ -172,8 +169,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
                    {"height_m", result.origin.height_m}};
   else
     j["origin"] = nullptr;
-  j["origin_source"] =
-      result.origin_source == OriginSource::kSession ? "session" : "first_gnss_fix";
+  j["origin_source"] = to_string(result.origin_source);
   j["session"] = options.session.string();
   j["session_duration_s"] = result.session_duration_s;
   j["wall_time_s"] = result.wall_time_s;

@@ -47,7 +47,8 @@ struct CalibrationItem {
   CameraCalibration calibration;
   std::string name;
 };
-using Item = std::variant<Geodetic, PoseEstimate, GnssFix, CalibrationItem, StatusReport>;
+using Item =
+    std::variant<Geodetic, PoseEstimate, GnssFix, CalibrationItem, StatusReport, PublisherLimits>;
 
 std::string errno_text() { return std::strerror(errno); }
 
@@ -213,7 +214,7 @@ struct Publisher::Impl {
 
   std::atomic<std::uint64_t> published{0}, handover_dropped{0}, client_dropped{0},
       error_disconnects{0};
-  std::atomic<std::uint32_t> nclients{0}, ngpsd{0}, nsubscribed{0};
+  std::atomic<std::uint32_t> nclients{0}, ngpsd{0}, nsubscribed{0}, ngpsd_watching{0};
 
   // ---- loop-thread state ----
   std::unordered_map<int, std::unique_ptr<Conn>> conns;
@@ -282,7 +283,7 @@ struct Publisher::Impl {
       }
       if (listen_fd >= 0) spdlog::info("pose socket from systemd: {}", sock_path);
     }
-    if (listen_fd < 0) {
+    if (listen_fd < 0 && !cfg.socket_path.empty()) {
       listen_fd = listen_unix(cfg.socket_path, cfg.socket_mode, cfg.socket_group);
       own_socket = true;
       sock_path = cfg.socket_path;
@@ -298,6 +299,7 @@ struct Publisher::Impl {
       }
       spdlog::info("gpsd-compatible endpoint: {}", gpsd_addr);
     }
+    if (listen_fd < 0 && gpsd_fd < 0) fail("no socket to serve: neither a pose socket nor gpsd");
   }
 
   void add_fd(int fd, std::uint32_t events) {
@@ -317,6 +319,7 @@ struct Publisher::Impl {
       spdlog::debug("{}: {}", c.name(), why);
     }
     if (c.streams.any()) nsubscribed.fetch_sub(1, std::memory_order_relaxed);
+    if (c.gpsd && c.watch) ngpsd_watching.fetch_sub(1, std::memory_order_relaxed);
     ::epoll_ctl(epfd, EPOLL_CTL_DEL, c.fd, nullptr);
     ::close(c.fd);
     (c.gpsd ? ngpsd : nclients).fetch_sub(1, std::memory_order_relaxed);
@@ -580,6 +583,9 @@ struct Publisher::Impl {
         flag("geoposed", c.ext);
         // gpsd: enabling without naming a format means JSON.
         if (c.watch && !before && !j.contains("json") && !j.contains("nmea") && !raw) c.json = true;
+        if (c.watch != before)
+          (c.watch ? ngpsd_watching.fetch_add(1, std::memory_order_relaxed)
+                   : ngpsd_watching.fetch_sub(1, std::memory_order_relaxed));
         if (c.watch && !reply(devices_json())) return false;
       }
       return reply(watch_json(c));
@@ -756,6 +762,11 @@ struct Publisher::Impl {
   }
 
   void handle(StatusReport& s) { status = std::move(s); }
+  void handle(PublisherLimits& l) {
+    cfg.gpsd_rate_hz = l.gpsd_rate_hz;
+    cfg.client_queue_frames = std::max<std::size_t>(2, l.client_queue_frames);
+    cfg.status_period_s = l.status_period_s;
+  }
 
   void drain() {
     std::deque<Item> items;
@@ -798,9 +809,11 @@ struct Publisher::Impl {
 
   void run() {
     epoll_event events[64];
-    const auto period = std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double>(cfg.status_period_s > 0 ? cfg.status_period_s : 1.0));
-    auto next_status = Clock::now() + period;
+    const auto period = [this] {
+      return std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(cfg.status_period_s > 0 ? cfg.status_period_s : 1.0));
+    };
+    auto next_status = Clock::now() + period();
     while (!stopping.load()) {
       const auto now = Clock::now();
       const int timeout_ms = static_cast<int>(std::max<std::int64_t>(
@@ -813,7 +826,7 @@ struct Publisher::Impl {
       for (int i = 0; i < n; ++i) dispatch(events[i]);
       if (Clock::now() >= next_status) {
         send_status_to_subscribers();
-        next_status = Clock::now() + period;
+        next_status = Clock::now() + period();
       }
     }
     // Deliver what is already published, for a bounded time.
@@ -847,7 +860,7 @@ void Publisher::start() {
     if (d.epfd < 0 || d.evfd < 0) fail("epoll/eventfd: " + errno_text());
     d.open_sockets();
     d.add_fd(d.evfd, EPOLLIN);
-    d.add_fd(d.listen_fd, EPOLLIN);
+    if (d.listen_fd >= 0) d.add_fd(d.listen_fd, EPOLLIN);
     if (d.gpsd_fd >= 0) d.add_fd(d.gpsd_fd, EPOLLIN);
   } catch (...) {
     for (int* fd : {&d.epfd, &d.evfd, &d.listen_fd, &d.gpsd_fd}) {
@@ -884,6 +897,7 @@ void Publisher::publish(const CameraCalibration& calibration, const std::string&
   impl_->push(CalibrationItem{calibration, camera_name});
 }
 void Publisher::publish(const StatusReport& status) { impl_->push(status); }
+void Publisher::set_limits(const PublisherLimits& limits) { impl_->push(limits); }
 
 PublisherStats Publisher::stats() const {
   PublisherStats s;
@@ -894,6 +908,7 @@ PublisherStats Publisher::stats() const {
   s.clients = impl_->nclients.load();
   s.subscribed = impl_->nsubscribed.load();
   s.gpsd_clients = impl_->ngpsd.load();
+  s.gpsd_watching = impl_->ngpsd_watching.load();
   return s;
 }
 

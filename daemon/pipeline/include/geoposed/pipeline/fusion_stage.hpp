@@ -3,8 +3,9 @@
 //
 // It owns the NMEA epoch assembler (sentences -> GNSS fixes) and the estimator, feeds
 // them every sample in the order given, and reports what comes out to a PoseSink:
-// the fused body pose at every camera frame time and at every GNSS fix, the camera
-// pose for every frame, and each GNSS fix. A plain single-threaded object: the same
+// the fused body pose at every camera frame time and at every GNSS fix (and, with
+// FusionStageConfig::pose_at_imu, at every IMU sample), the camera pose for every
+// frame, and each GNSS fix. A plain single-threaded object: the same
 // samples in the same order give the same outputs, whatever thread runs it and however
 // fast; the pipeline guarantees that order (one producer, FIFO queue).
 
@@ -24,7 +25,7 @@
 namespace geoposed::pipeline {
 
 /// Receives the stage's outputs, in the order they are produced (live order: GNSS fix
-/// rows come late, after camera rows of later times).
+/// rows come late, after camera and IMU rows of later times).
 class PoseSink {
  public:
   virtual ~PoseSink() = default;
@@ -40,14 +41,24 @@ class PoseSink {
 };
 
 /// Where the world frame's origin came from.
-enum class OriginSource { kSession, kFirstFix };
+enum class OriginSource { kSession, kFirstFix, kConfig };
+
+/// "session", "first_gnss_fix", "config" (summary.json's origin_source).
+const char* to_string(OriginSource source);
 
 struct FusionStageConfig {
   SessionCalibration calibration;
   std::optional<Geodetic> origin;  ///< session origin; else the first valid fix sets it
+  OriginSource origin_source = OriginSource::kSession;  ///< where `origin` came from
   drivers::nmea::EpochAssemblerConfig nmea;
   /// Applied on top of EstimatorConfig::from_calibration (tuning hook for --config).
   std::function<void(fusion::EstimatorConfig&)> tune;
+  /// Also report the body pose at every IMU sample once the filter is initialised (the
+  /// live, causal estimate at the newest sample: what a low-latency client wants).
+  /// `geoposed run` always sets it (its live POSE stream); replay with --imu-poses.
+  /// The poses at GNSS fixes are still reported (late, for filter.tum); a live sink
+  /// drops those from its stream (PublishingSink: strictly increasing times).
+  bool pose_at_imu = false;
 };
 
 /// What the stage did, for summary.json.

@@ -35,6 +35,7 @@
 namespace geoposed::service {
 
 struct PublisherConfig {
+  /// The pose socket; empty: none (a gpsd endpoint only), unless one is socket-activated.
   std::string socket_path = "/run/geoposed/geoposed.sock";
   unsigned socket_mode = 0660;
   std::string socket_group;  ///< group name of the socket; empty: the process's group
@@ -66,14 +67,22 @@ struct StatusReport {
   std::vector<Sensor> sensors;
 };
 
+/// The limits that may change while the publisher runs (SIGHUP reload).
+struct PublisherLimits {
+  double gpsd_rate_hz = 10.0;
+  std::size_t client_queue_frames = 512;  ///< a longer queue sheds its excess as frames arrive
+  double status_period_s = 1.0;
+};
+
 struct PublisherStats {
   std::uint64_t published = 0;         ///< items handed over by the pipeline
   std::uint64_t handover_dropped = 0;  ///< dropped because the loop fell behind
   std::uint64_t client_dropped = 0;    ///< frames dropped from slow clients' queues
   std::uint64_t clients_disconnected_for_errors = 0;
-  std::uint32_t clients = 0;       ///< pose-socket clients now
-  std::uint32_t subscribed = 0;    ///< of those, clients with a non-empty subscription
-  std::uint32_t gpsd_clients = 0;  ///< gpsd clients now
+  std::uint32_t clients = 0;        ///< pose-socket clients now
+  std::uint32_t subscribed = 0;     ///< of those, clients with a non-empty subscription
+  std::uint32_t gpsd_clients = 0;   ///< gpsd clients now
+  std::uint32_t gpsd_watching = 0;  ///< of those, clients with ?WATCH enabled
 };
 
 class Publisher {
@@ -100,6 +109,8 @@ class Publisher {
   void publish(const GnssFix& fix);
   void publish(const CameraCalibration& calibration, const std::string& camera_name = "cam0");
   void publish(const StatusReport& status);
+  /// New limits, applied on the loop thread in order with what was published before.
+  void set_limits(const PublisherLimits& limits);
 
   PublisherStats stats() const;
   /// The pose socket's path (as configured, or the activated socket's).

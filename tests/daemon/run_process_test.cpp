@@ -1,0 +1,223 @@
+// `geoposed run --config FILE` as a real process on fake devices: gnss0 is a pty the
+// test writes a simulated session's NMEA into, imu0 and mag0 are fake IIO devices (a
+// sysfs tree in a TempDir, FIFOs as the character devices) the test writes that
+// session's IMU and magnetometer records into, in real time, stamped on
+// CLOCK_MONOTONIC. geoposectl receives GNSS fixes and fused poses; SIGHUP changes the
+// log level (seen in stderr); SIGTERM exits 0 and removes the socket.
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <pty.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "child.hpp"
+#include "geoposed/core/session.hpp"
+#include "live_rig.hpp"
+#include "run.hpp"
+#include "temp_dir.hpp"
+
+namespace geoposed {
+namespace {
+
+using nlohmann::json;
+using namespace geoposed::testing;
+namespace fs = std::filesystem;
+
+class RunProcess : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string error;
+    ASSERT_TRUE(rig_.prepare(8, error)) << error;
+  }
+  LiveRig rig_;
+};
+
+/// Collects sd_notify datagrams on its own thread, as the service manager would.
+class NotifyListener {
+ public:
+  explicit NotifyListener(const fs::path& path) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
+    ok_ = fd_ >= 0 && ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    timeval tv{0, 50000};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    thread_ = std::thread([this] {
+      char buf[4096];
+      while (!stop_) {
+        const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+        if (n <= 0) continue;
+        std::lock_guard lock(mu_);
+        messages_.emplace_back(buf, static_cast<std::size_t>(n));
+      }
+    });
+  }
+  ~NotifyListener() {
+    stop_ = true;
+    thread_.join();
+    ::close(fd_);
+  }
+  bool ok() const { return ok_; }
+  /// Index of the first message at or after `from` that starts with `prefix`, or -1.
+  int find(const std::string& prefix, int from = 0) {
+    std::lock_guard lock(mu_);
+    for (std::size_t i = static_cast<std::size_t>(from); i < messages_.size(); ++i)
+      if (messages_[i].rfind(prefix, 0) == 0) return static_cast<int>(i);
+    return -1;
+  }
+  std::string all() {
+    std::lock_guard lock(mu_);
+    std::string s;
+    for (const auto& m : messages_) s += m + "\n";
+    return s;
+  }
+
+ private:
+  int fd_ = -1;
+  bool ok_ = false;
+  std::atomic<bool> stop_{false};
+  std::mutex mu_;
+  std::vector<std::string> messages_;
+  std::thread thread_;
+};
+
+bool wait_for_file(const fs::path& p, int timeout_ms) {
+  for (int i = 0; i < timeout_ms / 20; ++i) {
+    if (fs::exists(p)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return fs::exists(p);
+}
+
+TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
+  write_file(rig_.dir() / "geoposed.yaml", rig_.config("info"));
+  NotifyListener notify(rig_.dir() / "notify.sock");
+  ASSERT_TRUE(notify.ok());
+  Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()},
+               {"NOTIFY_SOCKET=" + (rig_.dir() / "notify.sock").string()});
+  ASSERT_TRUE(wait_for_file(rig_.socket(), 5000)) << server.err();
+  std::thread player([this] { rig_.play(); });
+  struct StopPlayer {
+    std::thread& t;
+    LiveRig& rig;
+    ~StopPlayer() {
+      rig.stop();
+      t.join();
+    }
+  } stop_player{player, rig_};
+
+  Child client({GEOPOSECTL_BINARY, "--socket", rig_.socket(), "watch", "--json", "--gnss"});
+  int fixes = 0, poses = 0, imu_rate_steps = 0;
+  std::int64_t last_pose_t = 0;
+  const SessionLayout layout = open_session(rig_.session());
+  const Geodetic origin = *layout.metadata.origin;
+  while (fixes < 3 || poses < 50) {
+    const auto line = client.read_line(10000);
+    ASSERT_TRUE(line) << "no more output from geoposectl; fixes " << fixes << ", poses " << poses
+                      << "\nserver stderr:\n"
+                      << server.err();
+    const json j = json::parse(*line);
+    // Everything is near the origin (the smoke walk is within 40 m of it).
+    EXPECT_NEAR(j["latitude_deg"].get<double>(), origin.latitude_deg, 1e-3) << *line;
+    EXPECT_NEAR(j["longitude_deg"].get<double>(), origin.longitude_deg, 1e-3) << *line;
+    if (j["source"] == "gnss") {
+      ++fixes;
+    } else if (j["source"] == "filter") {
+      EXPECT_EQ(j["frame"], "body");
+      EXPECT_TRUE(j["initialised"].get<bool>());
+      EXPECT_GT(j["t_ns"].get<std::int64_t>(), last_pose_t);  // in order
+      // At the IMU rate: one pose per 5 ms IMU sample (the samples' own stamps).
+      if (last_pose_t &&
+          std::llabs(j["t_ns"].get<std::int64_t>() - last_pose_t - 5'000'000) < 500'000)
+        ++imu_rate_steps;
+      last_pose_t = j["t_ns"].get<std::int64_t>();
+      // Stamped on this host's monotonic clock, as the samples were: recent.
+      EXPECT_LT(std::llabs(monotonic_now_ns() - last_pose_t), 3'000'000'000LL);
+      ++poses;
+    }
+  }
+
+  EXPECT_GE(imu_rate_steps, 40) << "body poses are not at the IMU rate";
+
+  // The service manager was told: ready, a status line naming the sensors, watchdog
+  // beats (from the fusion thread's progress).
+  EXPECT_GE(notify.find("READY=1"), 0) << notify.all();
+  EXPECT_GE(notify.find("WATCHDOG=1"), 0) << notify.all();
+  EXPECT_GE(notify.find("STATUS=tracking"), 0) << notify.all();
+  EXPECT_NE(notify.all().find("imu0 "), std::string::npos) << notify.all();
+  // ... and so is a client asking for the status: per-sensor rates.
+  const auto status = run({GEOPOSECTL_BINARY, "--socket", rig_.socket(), "status", "--json"});
+  ASSERT_EQ(status.exit_code, 0) << status.err;
+  const json st = json::parse(status.out);
+  EXPECT_TRUE(st["filter_initialised"].get<bool>()) << status.out;
+  for (const char* sensor : {"gnss0", "imu0", "mag0"}) {
+    ASSERT_TRUE(st["sensors"].contains(sensor)) << status.out;
+    EXPECT_GT(st["sensors"][sensor]["rate_hz"].get<double>(), 0) << status.out;
+  }
+  EXPECT_NEAR(st["sensors"]["imu0"]["rate_hz"].get<double>(), 200, 60) << status.out;
+
+  // SIGHUP: logging.level info -> debug is applied (and logged), status lines at debug
+  // level appear from then on.
+  EXPECT_EQ(server.err().find("status:"), std::string::npos) << "debug output at level info";
+  write_file(rig_.dir() / "geoposed.yaml", rig_.config("debug"));
+  ASSERT_EQ(::kill(server.pid(), SIGHUP), 0);
+  bool reloaded = false, debug_seen = false;
+  for (int i = 0; i < 100 && !(reloaded && debug_seen); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    const std::string& err = server.err();
+    const auto at = err.find("reload: applied: logging.level info -> debug");
+    reloaded = at != std::string::npos;
+    debug_seen = reloaded && err.find("status:", at) != std::string::npos;
+  }
+  EXPECT_TRUE(reloaded) << server.err();
+  EXPECT_TRUE(debug_seen) << server.err();
+  const int reloading = notify.find("RELOADING=1");
+  EXPECT_GE(reloading, 0) << notify.all();
+  EXPECT_GT(notify.find("READY=1", reloading), reloading) << notify.all();
+
+  // SIGTERM: exit 0, socket removed.
+  client.stop(SIGTERM);
+  EXPECT_EQ(server.stop(SIGTERM), 0) << server.err();
+  EXPECT_FALSE(fs::exists(rig_.socket())) << "socket not removed";
+  EXPECT_NE(server.err().find("SIGTERM: stopping"), std::string::npos) << server.err();
+  EXPECT_GE(notify.find("STOPPING=1"), 0) << notify.all();
+  EXPECT_NE(server.err().find("stopped:"), std::string::npos) << server.err();
+  if (std::getenv("GEOPOSED_TEST_VERBOSE")) std::cerr << server.err();
+}
+
+TEST(RunCli, ConfigurationErrorsAreNamed) {
+  TempDir dir_;
+  write_file(dir_ / "geoposed.yaml", "devices:\n  cam0: /dev/video0\n");
+  auto r = run({GEOPOSED_BINARY, "run", "--config", (dir_ / "geoposed.yaml").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("geoposed.yaml:2: devices.cam0: camera driver not implemented yet"),
+            std::string::npos)
+      << r.err;
+  write_file(dir_ / "geoposed.yaml", "logging: {level: info}\n");
+  r = run({GEOPOSED_BINARY, "run", "--config", (dir_ / "geoposed.yaml").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no devices"), std::string::npos) << r.err;
+  r = run({GEOPOSED_BINARY, "run"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--config"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace geoposed
