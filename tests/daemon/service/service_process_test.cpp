@@ -17,6 +17,7 @@
 #include "child.hpp"
 #include "geoposed/client.hpp"
 #include "geoposed/core/tum.hpp"
+#include "notify_listener.hpp"
 #include "run.hpp"
 #include "temp_dir.hpp"
 
@@ -40,40 +41,6 @@ int unix_socket(int type, const std::filesystem::path& path, bool bind_it) {
   return fd;
 }
 
-/// Collects sd_notify datagrams, as the service manager would, on its own thread
-/// (a full datagram queue would block the sender).
-class NotifyListener {
- public:
-  explicit NotifyListener(int fd) : fd_(fd), thread_([this] { run(); }) {}
-  ~NotifyListener() {
-    stop_ = true;
-    thread_.join();
-    ::close(fd_);
-  }
-  std::vector<std::string> messages() {
-    std::lock_guard lock(mu_);
-    return messages_;
-  }
-
- private:
-  void run() {
-    timeval tv{0, 50000};
-    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-    char buf[4096];
-    while (!stop_) {
-      const ssize_t n = recv(fd_, buf, sizeof buf, 0);
-      if (n <= 0) continue;
-      std::lock_guard lock(mu_);
-      messages_.emplace_back(buf, static_cast<std::size_t>(n));
-    }
-  }
-  int fd_;
-  std::atomic<bool> stop_{false};
-  std::mutex mu_;
-  std::vector<std::string> messages_;
-  std::thread thread_;
-};
-
 struct Received {
   std::vector<v1::Envelope> poses;
   std::uint64_t dropped = 0;
@@ -84,9 +51,8 @@ TEST(ServiceProcess, SocketActivatedNotifyingServerServesSixteenClients) {
   testing::TempDir dir;
   const auto sock = dir / "geoposed.sock";
   const auto notify_path = dir / "notify.sock";
-  const int notify_fd = unix_socket(SOCK_DGRAM, notify_path, true);
-  ASSERT_GE(notify_fd, 0);
-  NotifyListener notify(notify_fd);
+  testing::NotifyListener notify(notify_path);
+  ASSERT_TRUE(notify.ok());
 
   testing::Child server({"/usr/bin/systemd-socket-activate",
                          "-l",
