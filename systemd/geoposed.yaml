@@ -49,4 +49,11 @@ calibration:
 # World frame origin (ENU); without it the first valid GNSS fix sets it.
 # origin: {latitude_deg: 47.0707, longitude_deg: 15.4395, height_m: 353.8}
 
-# fusion: reserved for the estimator's tuning (accepted, not read yet).
+# The estimator's tuning (docs/fusion.md); only the keys given change the defaults.
+# fusion:
+#   magnetometer: {enabled: true, max_rate_hz: 2, heading_sigma_deg: 3}  # enabled: false
+#                                       # for a magnetometer without hard-iron calibration
+#   gnss: {error_correlation_s: 40, velocity_sigma_mps: 0.15, use_velocity: true}
+#   zupt: {enabled: true}
+#   init: {assume_forward: false, gsf_max_sigma_deg: 15}
+#   history_s: 2

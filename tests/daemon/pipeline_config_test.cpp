@@ -1,5 +1,5 @@
 // The pipeline's configuration sections: devices, calibration (inline and Kalibr files),
-// origin; errors name file, line and key; `fusion:` is accepted and not read.
+// origin, fusion tuning; errors name file, line and key.
 
 #include "geoposed/pipeline/pipeline_config.hpp"
 
@@ -111,13 +111,10 @@ TEST(PipelineConfig, EmptyFileHasNothing) {
   EXPECT_FALSE(c.calibration.cam0 || c.calibration.imu0 || c.origin);
 }
 
-TEST(PipelineConfig, ReadsDevicesAndOriginAndIgnoresFusionAndServiceSections) {
+TEST(PipelineConfig, ReadsDevicesAndOriginAndIgnoresServiceSections) {
   const PipelineConfig c = parse_pipeline_config(R"(
 service: {socket: /run/x.sock, whatever_the_service_parser_checks: 1}
 logging: {level: debug}
-fusion:
-  anything: [goes, here]
-  nested: {the: lead's}
 devices:
   gnss0: {device: /dev/ttyACM0, baud: 115200}
   pps0: {chip: gpiochip0, line: 17, active_low: true}
@@ -142,6 +139,35 @@ origin: {latitude_deg: 47.07, longitude_deg: 15.44, height_m: 353.8}
   ASSERT_TRUE(c.origin);
   EXPECT_DOUBLE_EQ(c.origin->latitude_deg, 47.07);
   EXPECT_DOUBLE_EQ(c.origin->height_m, 353.8);
+}
+
+TEST(PipelineConfig, FusionTuningChangesOnlyTheKeysGiven) {
+  const PipelineConfig c = parse_pipeline_config(R"(
+fusion:
+  magnetometer: {enabled: false, heading_sigma_deg: 6}
+  gnss: {error_correlation_s: 0}
+  init: {assume_forward: true, gsf_max_sigma_deg: 10}
+  history_s: 3.5
+)",
+                                                 "geoposed.yaml");
+  fusion::EstimatorConfig e;
+  const fusion::EstimatorConfig defaults = e;
+  c.fusion.apply(e);
+  EXPECT_FALSE(e.mag.enabled);
+  EXPECT_NEAR(e.mag.noise.sigma_heading_rad, 6.0 * M_PI / 180.0, 1e-12);
+  EXPECT_EQ(e.mag.max_rate_hz, defaults.mag.max_rate_hz);  // not given
+  EXPECT_EQ(e.gnss.error_correlation_s, 0.0);
+  EXPECT_EQ(e.gnss.velocity_sigma_mps, defaults.gnss.velocity_sigma_mps);
+  EXPECT_TRUE(e.init.assume_forward);
+  EXPECT_NEAR(e.init.gsf_max_sigma_rad, 10.0 * M_PI / 180.0, 1e-12);
+  EXPECT_EQ(e.history_s, 3.5);
+  EXPECT_EQ(e.zupt.enabled, defaults.zupt.enabled);
+
+  expect_error("fusion:\n  magnetometer: {enabeld: false}\n", 2, "fusion.magnetometer.enabeld");
+  expect_error("fusion:\n  gnss:\n    error_correlation_s: -1\n", 3,
+               "fusion.gnss.error_correlation_s: must be >= 0");
+  expect_error("fusion:\n  zupt: {enabled: maybe}\n", 2, "fusion.zupt.enabled");
+  expect_error("fusion:\n  kalman: 1\n", 2, "unknown key fusion.kalman");
 }
 
 TEST(PipelineConfig, GnssAsPlainPathAndIioWithExplicitPaths) {

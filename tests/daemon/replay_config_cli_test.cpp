@@ -43,7 +43,7 @@ calibration:
     accelerometer_random_walk: 1.0e-2
   gnss0: {p_imu_antenna: [1.0, 2.0, 3.0]}
 origin: {latitude_deg: 47.0712, longitude_deg: 15.4391, height_m: 360.5}
-fusion: {reserved: for the lead}
+fusion: {}
 )";
 
 /// The session without its origin (session.yaml minus the origin block, and without the
@@ -82,6 +82,20 @@ TEST_F(ReplayConfigCli, SessionCalibrationAndOriginWin) {
     EXPECT_EQ(read_file(dir / "plain" / f), read_file(dir / "with" / f)) << f;
   const json s = json::parse(read_file(dir / "with" / "summary.json"));
   EXPECT_EQ(s["origin_source"], "session");
+}
+
+TEST_F(ReplayConfigCli, FusionSectionTunesTheFilter) {
+  testing::TempDir dir;
+  write_file(dir / "geoposed.yaml", "fusion:\n  magnetometer: {enabled: false}\n");
+  auto plain = run({GEOPOSED_BINARY, "replay", session(), "--no-slam"});
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  auto tuned = run({GEOPOSED_BINARY, "replay", session(), "--no-slam", "--config",
+                    (dir / "geoposed.yaml").string()});
+  ASSERT_EQ(tuned.exit_code, 0) << tuned.err;
+  const json a = json::parse(plain.out), b = json::parse(tuned.out);
+  EXPECT_GT(a["filter_counters"]["mag_heading"]["accepted"].get<int>(), 0);
+  EXPECT_EQ(b["filter_counters"]["mag_heading"]["accepted"].get<int>(), 0);
+  EXPECT_EQ(b["filter_counters"]["mag_heading"]["rejected_gate"].get<int>(), 0);
 }
 
 TEST_F(ReplayConfigCli, ConfigOriginAppliesWhenTheSessionHasNone) {

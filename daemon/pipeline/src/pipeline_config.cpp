@@ -391,7 +391,63 @@ Geodetic read_origin(const Doc& d, const YAML::Node& n) {
   return g;
 }
 
+FusionTuning read_fusion(const Doc& d, const YAML::Node& n) {
+  FusionTuning t;
+  d.each(n, "fusion", {"magnetometer", "gnss", "zupt", "init", "history_s"},
+         [&](const std::string& key, const YAML::Node& v) {
+           if (key == "history_s") {
+             t.history_s = d.positive(v, "fusion.history_s");
+           } else if (key == "magnetometer") {
+             d.each(v, "fusion.magnetometer", {"enabled", "max_rate_hz", "heading_sigma_deg"},
+                    [&](const std::string& k, const YAML::Node& x) {
+                      const std::string w = "fusion.magnetometer." + k;
+                      if (k == "enabled") t.mag_enabled = d.as<bool>(x, w);
+                      if (k == "max_rate_hz") t.mag_max_rate_hz = d.positive(x, w);
+                      if (k == "heading_sigma_deg") t.mag_heading_sigma_deg = d.positive(x, w);
+                    });
+           } else if (key == "gnss") {
+             d.each(v, "fusion.gnss", {"error_correlation_s", "velocity_sigma_mps", "use_velocity"},
+                    [&](const std::string& k, const YAML::Node& x) {
+                      const std::string w = "fusion.gnss." + k;
+                      if (k == "error_correlation_s") {
+                        const double s = d.finite(x, w);
+                        if (s < 0) d.fail(x, w + ": must be >= 0");
+                        t.gnss_error_correlation_s = s;
+                      }
+                      if (k == "velocity_sigma_mps") t.gnss_velocity_sigma_mps = d.positive(x, w);
+                      if (k == "use_velocity") t.gnss_use_velocity = d.as<bool>(x, w);
+                    });
+           } else if (key == "zupt") {
+             d.each(v, "fusion.zupt", {"enabled"}, [&](const std::string& k, const YAML::Node& x) {
+               t.zupt_enabled = d.as<bool>(x, "fusion.zupt." + k);
+             });
+           } else {
+             d.each(v, "fusion.init", {"assume_forward", "gsf_max_sigma_deg"},
+                    [&](const std::string& k, const YAML::Node& x) {
+                      const std::string w = "fusion.init." + k;
+                      if (k == "assume_forward") t.init_assume_forward = d.as<bool>(x, w);
+                      if (k == "gsf_max_sigma_deg") t.init_gsf_max_sigma_deg = d.positive(x, w);
+                    });
+           }
+         });
+  return t;
+}
+
 }  // namespace
+
+void FusionTuning::apply(fusion::EstimatorConfig& c) const {
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  if (mag_enabled) c.mag.enabled = *mag_enabled;
+  if (mag_max_rate_hz) c.mag.max_rate_hz = *mag_max_rate_hz;
+  if (mag_heading_sigma_deg) c.mag.noise.sigma_heading_rad = *mag_heading_sigma_deg * kDeg;
+  if (gnss_error_correlation_s) c.gnss.error_correlation_s = *gnss_error_correlation_s;
+  if (gnss_velocity_sigma_mps) c.gnss.velocity_sigma_mps = *gnss_velocity_sigma_mps;
+  if (gnss_use_velocity) c.gnss.use_velocity = *gnss_use_velocity;
+  if (zupt_enabled) c.zupt.enabled = *zupt_enabled;
+  if (init_assume_forward) c.init.assume_forward = *init_assume_forward;
+  if (init_gsf_max_sigma_deg) c.init.gsf_max_sigma_rad = *init_gsf_max_sigma_deg * kDeg;
+  if (history_s) c.history_s = *history_s;
+}
 
 PipelineConfig parse_pipeline_config(const std::string& yaml, const fs::path& file) {
   YAML::Node root;
@@ -410,7 +466,7 @@ PipelineConfig parse_pipeline_config(const std::string& yaml, const fs::path& fi
     if (key == "service" || key == "logging") {
       continue;  // service::load_service_config
     } else if (key == "fusion") {
-      continue;  // reserved for the fusion tuning; read elsewhere
+      if (!v.IsNull()) c.fusion = read_fusion(d, v);
     } else if (key == "devices") {
       if (!v.IsNull()) read_devices(d, v, c.devices);
     } else if (key == "calibration") {

@@ -108,6 +108,7 @@ int run_replay_command(const ReplayArgs& a) {
       serve = serve || sc.socket_given || sc.gpsd_given;
       o.config_calibration = pl.calibration;
       o.config_origin = pl.origin;
+      o.tune = [tuning = pl.fusion](fusion::EstimatorConfig& ec) { tuning.apply(ec); };
     }
     if (!a.socket.empty()) pc.socket_path = a.socket;
     if (!a.gpsd.empty()) pc.gpsd_address = a.gpsd;

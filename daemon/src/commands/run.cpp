@@ -161,6 +161,9 @@ int run_service(const RunArgs& args) {
   pipeline::LiveOptions lo;
   lo.stage.calibration = cal;
   lo.stage.origin = config.pipeline.origin;
+  lo.stage.tune = [tuning = config.pipeline.fusion](fusion::EstimatorConfig& ec) {
+    tuning.apply(ec);
+  };
   lo.stage.origin_source = pipeline::OriginSource::kConfig;
   lo.stage.pose_at_imu = true;  // body poses at the IMU rate (clients decimate: --max-rate)
   lo.sinks = {&publishing};

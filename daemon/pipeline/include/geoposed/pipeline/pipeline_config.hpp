@@ -1,7 +1,7 @@
 #pragma once
 // The pipeline's sections of the geoposed configuration file (systemd/geoposed.yaml):
-// `devices:`, `calibration:` and `origin:`. `service:` and `logging:` belong to
-// service::load_service_config; `fusion:` is reserved (accepted, not read here).
+// `devices:`, `calibration:`, `origin:` and `fusion:` (filter tuning). `service:` and
+// `logging:` belong to service::load_service_config.
 // Any other top-level key, an unknown key inside a section, or a bad value is an
 // InputError naming the file, line and key ("geoposed.yaml:12: unknown key devices.imu1").
 //
@@ -20,6 +20,7 @@
 
 #include "geoposed/core/calibration.hpp"
 #include "geoposed/core/geodesy.hpp"
+#include "geoposed/fusion/estimator_config.hpp"
 
 namespace geoposed::pipeline {
 
@@ -60,10 +61,33 @@ struct DevicesConfig {
   std::optional<IioDeviceConfig> mag0;
 };
 
+/// fusion: tuning on top of the estimator's defaults (docs/fusion.md, "Tuning"); only the
+/// keys given change anything.
+///   fusion:
+///     magnetometer: {enabled: BOOL, max_rate_hz: F, heading_sigma_deg: F}
+///     gnss: {error_correlation_s: F, velocity_sigma_mps: F, use_velocity: BOOL}
+///     zupt: {enabled: BOOL}
+///     init: {assume_forward: BOOL, gsf_max_sigma_deg: F}
+///     history_s: F
+struct FusionTuning {
+  std::optional<bool> mag_enabled;
+  std::optional<double> mag_max_rate_hz, mag_heading_sigma_deg;
+  std::optional<double> gnss_error_correlation_s, gnss_velocity_sigma_mps;
+  std::optional<bool> gnss_use_velocity;
+  std::optional<bool> zupt_enabled;
+  std::optional<bool> init_assume_forward;
+  std::optional<double> init_gsf_max_sigma_deg;
+  std::optional<double> history_s;
+
+  /// Sets the given values in `c`.
+  void apply(fusion::EstimatorConfig& c) const;
+};
+
 struct PipelineConfig {
   DevicesConfig devices;
   SessionCalibration calibration;  ///< what the file gives (blocks may be missing)
   std::optional<Geodetic> origin;  ///< world frame origin; none: the first valid fix
+  FusionTuning fusion;
 };
 
 /// Reads FILE. Throws InputError("FILE:LINE: KEY: ...") on a bad key or value, and when
