@@ -132,7 +132,7 @@ class LiveRig {
       y << "  mag0: {declination_deg: " << num(*c.mag0->declination_deg) << "}\n";
     y << "origin: {latitude_deg: " << num(o.latitude_deg)
       << ", longitude_deg: " << num(o.longitude_deg) << ", height_m: " << num(o.height_m) << "}\n"
-      << "fusion: {reserved: yes}\n";
+      << "fusion: {magnetometer: {max_rate_hz: 2}}\n";
     return y.str();
   }
   std::string socket() const { return (dir_ / "g.sock").string(); }

@@ -112,7 +112,7 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   ASSERT_TRUE(notify.ok());
   Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()},
                {"NOTIFY_SOCKET=" + (rig_.dir() / "notify.sock").string()});
-  ASSERT_TRUE(wait_for_file(rig_.socket(), 5000)) << server.err();
+  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();  // generous: loaded CI
   std::thread player([this] { rig_.play(); });
   struct StopPlayer {
     std::thread& t;

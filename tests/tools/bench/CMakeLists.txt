@@ -9,3 +9,6 @@ geoposed_test(bench_tests
 geoposed_test(bench_cli_tests
   SOURCES bench_cli_test.cpp
   LIBS geoposed_bench_test_support nlohmann_json::nlohmann_json)
+geoposed_test(fusion_targets_tests
+  SOURCES fusion_targets_test.cpp
+  LIBS nlohmann_json::nlohmann_json)

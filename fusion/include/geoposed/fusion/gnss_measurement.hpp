@@ -28,14 +28,14 @@ struct GnssTuning {
   int min_satellites = 4;     ///< below (when known): rejected
   /// hdop above this inflates the covariance by (hdop / hdop_inflate_from)^2.
   double hdop_inflate_from = 3.0;
-  double velocity_sigma_mps = 0.15;  ///< per horizontal axis, before quality scaling
+  double velocity_sigma_mps = 0.3;  ///< per horizontal axis, before quality scaling
   double climb_sigma_mps = 0.3;
   bool use_velocity = true;
   double min_speed_for_velocity_mps = 0.0;
   /// Correlation time of the receiver's position error [s] (multipath, atmosphere): a
   /// fix dt after the previous one has its covariance scaled by max(1, this / dt).
   /// 0 treats fixes as independent.
-  double error_correlation_s = 40.0;
+  double error_correlation_s = 80.0;
 };
 
 enum class GnssRejectReason { kNone, kNoFix, kQuality, kHdop, kSatellites, kNonFinite };

@@ -32,7 +32,7 @@ struct MagHeadingNoise {
   double sigma_field_uT = 0.5;       ///< per-axis sensor noise
   /// Extra heading noise (residual hard/soft iron, local fields). These errors are
   /// correlated over seconds, so the estimator also limits the rate (MagTuning).
-  double sigma_heading_rad = 0.05;
+  double sigma_heading_rad = 0.087;  // ~5 deg
   double min_horizontal_uT = 2.0;    ///< below this the heading is undefined
 };
 

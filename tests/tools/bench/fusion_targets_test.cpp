@@ -1,0 +1,70 @@
+// Issue 5's accuracy and consistency targets, checked on the simulator with the real
+// binaries: `geoposed bench` simulates 20 seeds of square-walk (no images), replays them
+// with --no-slam and evaluates them against the ground truth. About 40 s on 2 cores.
+// Figures and commands: docs/BENCHMARKS.md ("Accuracy").
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "run.hpp"
+#include "temp_dir.hpp"
+
+namespace geoposed {
+namespace {
+
+using nlohmann::json;
+
+json run_batch(const testing::TempDir& dir, const std::string& scenario, const std::string& seeds,
+               std::vector<std::string> extra, int expected_exit) {
+  std::vector<std::string> argv = {
+      GEOPOSED_BINARY, "bench",  "--scenarios",       scenario,   "--seeds", seeds, "--no-camera",
+      "--no-slam",     "--work", dir.path().string(), "--format", "json"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  const auto r = testing::run(argv);
+  EXPECT_EQ(r.exit_code, expected_exit) << r.err << r.out.substr(0, 2000);
+  return json::parse(r.out);
+}
+
+double ate(const json& run, const char* trajectory) {
+  return run["report"]["trajectories"][trajectory]["ate"]["position_m"]["rmse"].get<double>();
+}
+
+TEST(FusionTargets, SquareWalkTwentySeeds) {
+  testing::TempDir dir;
+  // --check: exit 3 unless the ANEES (15 dof) is in the 95% band over the 20 runs, 95% of
+  // the rows have their position error inside the 95% ellipsoid, and the mean tilt and
+  // yaw errors are below 0.5 and 3 deg.
+  const json j = run_batch(dir, "square-walk", "1-20",
+                           {"--max-tilt-deg", "0.5", "--max-yaw-deg", "3", "--check"}, 0);
+  ASSERT_EQ(j["runs"].size(), 20u);
+  for (const json& run : j["runs"]) {
+    ASSERT_TRUE(run["ok"].get<bool>()) << run["error"];
+    const auto& rot = run["report"]["trajectories"]["filter"]["rotation_deg"];
+    SCOPED_TRACE(run["seed"].get<int>());
+    // Every seed, not only the mean: the fused position beats GNSS alone.
+    EXPECT_LT(ate(run, "filter"), ate(run, "gnss"));
+    EXPECT_LT(rot["tilt"]["rmse"].get<double>(), 0.5);
+    EXPECT_LT(rot["yaw"]["rmse"].get<double>(), 3.0);
+  }
+  for (const json& t : j["scenarios"][0]["targets"])
+    EXPECT_TRUE(t["pass"].get<bool>()) << t["name"] << ": " << t["value"];
+}
+
+TEST(FusionTargets, CanyonOutageDoesNotDiverge) {
+  // Through a 30 s outage in a street canyon the filter stays below the error of GNSS
+  // alone (which has multipath). Its 95% coverage is not yet met (docs/BENCHMARKS.md).
+  testing::TempDir dir;
+  const json j = run_batch(dir, "canyon-outage", "1-5", {}, 0);
+  ASSERT_EQ(j["runs"].size(), 5u);
+  for (const json& run : j["runs"]) {
+    ASSERT_TRUE(run["ok"].get<bool>()) << run["error"];
+    SCOPED_TRACE(run["seed"].get<int>());
+    EXPECT_LT(ate(run, "filter"), ate(run, "gnss"));
+    EXPECT_LT(run["report"]["trajectories"]["filter"]["ate"]["position_m"]["max"].get<double>(),
+              50.0);
+  }
+}
+
+}  // namespace
+}  // namespace geoposed
