@@ -29,6 +29,7 @@
 #include "child.hpp"
 #include "geoposed/core/session.hpp"
 #include "live_rig.hpp"
+#include "notify_listener.hpp"
 #include "run.hpp"
 #include "temp_dir.hpp"
 
@@ -48,56 +49,6 @@ class RunProcess : public ::testing::Test {
   LiveRig rig_;
 };
 
-/// Collects sd_notify datagrams on its own thread, as the service manager would.
-class NotifyListener {
- public:
-  explicit NotifyListener(const fs::path& path) {
-    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un a{};
-    a.sun_family = AF_UNIX;
-    std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
-    ok_ = fd_ >= 0 && ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
-    timeval tv{0, 50000};
-    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-    thread_ = std::thread([this] {
-      char buf[4096];
-      while (!stop_) {
-        const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-        if (n <= 0) continue;
-        std::lock_guard lock(mu_);
-        messages_.emplace_back(buf, static_cast<std::size_t>(n));
-      }
-    });
-  }
-  ~NotifyListener() {
-    stop_ = true;
-    thread_.join();
-    ::close(fd_);
-  }
-  bool ok() const { return ok_; }
-  /// Index of the first message at or after `from` that starts with `prefix`, or -1.
-  int find(const std::string& prefix, int from = 0) {
-    std::lock_guard lock(mu_);
-    for (std::size_t i = static_cast<std::size_t>(from); i < messages_.size(); ++i)
-      if (messages_[i].rfind(prefix, 0) == 0) return static_cast<int>(i);
-    return -1;
-  }
-  std::string all() {
-    std::lock_guard lock(mu_);
-    std::string s;
-    for (const auto& m : messages_) s += m + "\n";
-    return s;
-  }
-
- private:
-  int fd_ = -1;
-  bool ok_ = false;
-  std::atomic<bool> stop_{false};
-  std::mutex mu_;
-  std::vector<std::string> messages_;
-  std::thread thread_;
-};
-
 bool wait_for_file(const fs::path& p, int timeout_ms) {
   for (int i = 0; i < timeout_ms / 20; ++i) {
     if (fs::exists(p)) return true;
@@ -108,7 +59,7 @@ bool wait_for_file(const fs::path& p, int timeout_ms) {
 
 TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   write_file(rig_.dir() / "geoposed.yaml", rig_.config("info"));
-  NotifyListener notify(rig_.dir() / "notify.sock");
+  testing::NotifyListener notify(rig_.dir() / "notify.sock");
   ASSERT_TRUE(notify.ok());
   Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()},
                {"NOTIFY_SOCKET=" + (rig_.dir() / "notify.sock").string()});

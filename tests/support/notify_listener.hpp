@@ -8,6 +8,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <filesystem>
@@ -43,6 +44,20 @@ class NotifyListener {
   std::vector<std::string> messages() {
     std::lock_guard lock(mu_);
     return messages_;
+  }
+  /// Index of the first message at or after `from` that starts with `prefix`, or -1.
+  int find(const std::string& prefix, int from = 0) {
+    std::lock_guard lock(mu_);
+    for (std::size_t i = static_cast<std::size_t>(std::max(from, 0)); i < messages_.size(); ++i)
+      if (messages_[i].rfind(prefix, 0) == 0) return static_cast<int>(i);
+    return -1;
+  }
+  /// Every message so far, one per line (for failure messages).
+  std::string all() {
+    std::lock_guard lock(mu_);
+    std::string s;
+    for (const auto& m : messages_) s += m + "\n";
+    return s;
   }
   /// True when some message so far contains `text`.
   bool seen(const std::string& text) {
