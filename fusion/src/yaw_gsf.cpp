@@ -185,10 +185,4 @@ Eigen::Quaterniond YawGsf::q_WB() const {
   return q.normalized();
 }
 
-Eigen::Vector2d YawGsf::velocity_EN() const {
-  Eigen::Vector2d v = Eigen::Vector2d::Zero();
-  for (int k = 0; k < kModels; ++k) v += weights_[k] * models_[k].v;
-  return v;
-}
-
 }  // namespace geoposed::fusion

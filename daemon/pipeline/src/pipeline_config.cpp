@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <numbers>
 #include <set>
 #include <sstream>
 
@@ -436,7 +437,7 @@ FusionTuning read_fusion(const Doc& d, const YAML::Node& n) {
 }  // namespace
 
 void FusionTuning::apply(fusion::EstimatorConfig& c) const {
-  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  constexpr double kDeg = std::numbers::pi / 180.0;
   if (mag_enabled) c.mag.enabled = *mag_enabled;
   if (mag_max_rate_hz) c.mag.max_rate_hz = *mag_max_rate_hz;
   if (mag_heading_sigma_deg) c.mag.noise.sigma_heading_rad = *mag_heading_sigma_deg * kDeg;

@@ -81,7 +81,6 @@ class Initializer {
   /// at initialisation; the reference of the disturbance check.
   std::optional<double> field_norm_uT() const { return field_norm_; }
   std::optional<double> field_inclination_rad() const { return field_incl_; }
-  const YawGsf& yaw_gsf() const { return gsf_; }
 
  private:
   InitializerConfig config_;

@@ -16,8 +16,8 @@
 //   v <- v + dt * [R_k a_B]_EN,   R_k <- Rz(dpsi) R_k at each update,
 // updated by the GNSS (antenna) velocity East/North. Weights w_k ∝ w_k N(innovation; 0, S_k).
 //
-// Invariants: weights are non-negative and sum to 1 once started; yaw() is the weighted
-// circular mean, yaw_sigma() includes the spread of the models around it.
+// Invariants: weights are non-negative and sum to 1 once started; q_WB() carries the weighted
+// circular mean of the models' yaws, yaw_sigma() includes the spread of the models around it.
 // A plain, deterministic object: the same calls give the same results.
 
 #include <array>
@@ -66,11 +66,7 @@ class YawGsf {
   double yaw_sigma() const;
   /// The attitude q_WB with the estimated yaw, at the newest IMU sample.
   Eigen::Quaterniond q_WB() const;
-  /// The weighted horizontal velocity [m/s].
-  Eigen::Vector2d velocity_EN() const;
   const std::array<double, kModels>& weights() const { return weights_; }
-  /// Model k's body orientation (for diagnostics and tests).
-  Eigen::Quaterniond model_q_WB(int k) const { return models_[k].q_WB; }
   int updates() const { return updates_; }
 
  private:
