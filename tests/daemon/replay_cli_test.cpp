@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -120,6 +121,52 @@ TEST_F(ReplayCli, ImuPosesAddAPoseAtEveryImuSampleDeterministically) {
   }
   EXPECT_GT(imu_rows, 1000u);
   EXPECT_EQ(missing, 0u);
+}
+
+TEST_F(ReplayCli, PoseRateAddsAPoseAtTheFirstImuSampleOfEveryPeriod) {
+  testing::TempDir plain, a, b;
+  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", plain.path().string(), "--no-slam"})
+                .exit_code,
+            0);
+  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", a.path().string(), "--no-slam",
+                 "--pose-rate", "4"})
+                .exit_code,
+            0);
+  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", b.path().string(), "--no-slam",
+                 "--pose-rate", "4", "--sequential", "--speed", "50"})
+                .exit_code,
+            0);
+  for (const char* f : {"filter.tum", "filter_cov.csv", "filter_state.csv"})
+    EXPECT_TRUE(read_file(a / f) == read_file(b / f)) << f << " differs (threads, speed)";
+  const auto with = read_tum(a / "filter.tum");
+  const auto without = read_tum(plain / "filter.tum");
+  ASSERT_FALSE(without.empty());
+  std::multiset<TimestampNs> times, plain_times;
+  for (const auto& r : with) times.insert(r.t_ns);
+  for (const auto& r : without) plain_times.insert(r.t_ns);
+  // The plain rows are all there; the others are the first IMU sample at or after each
+  // multiple of 250 ms (on the session clock), one per period, from the first pose on.
+  for (TimestampNs t : plain_times) EXPECT_GE(times.count(t), plain_times.count(t)) << t;
+  std::istringstream imu(read_file(std::filesystem::path(session()) / "imu0" / "data.csv"));
+  std::vector<TimestampNs> imu_t;
+  for (std::string line; std::getline(imu, line);)
+    if (!line.empty() && line[0] != '#') imu_t.push_back(std::stoll(line.substr(0, line.find(','))));
+  constexpr TimestampNs kPeriod = 250'000'000;
+  std::size_t periods = 0, missing = 0;
+  for (TimestampNs k = (with.front().t_ns / kPeriod + 1) * kPeriod; k + kPeriod < imu_t.back();
+       k += kPeriod) {
+    const auto first = std::lower_bound(imu_t.begin(), imu_t.end(), k);
+    ++periods;
+    missing += times.count(*first) == 0;
+  }
+  EXPECT_GT(periods, 30u);
+  EXPECT_EQ(missing, 0u);
+  const std::size_t extra = with.size() - without.size();
+  EXPECT_GE(extra + 2, periods);
+  EXPECT_LE(extra, periods + 2);
+  const auto bad = run({GEOPOSED_BINARY, "replay", session(), "--pose-rate", "-1", "--no-slam"});
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--pose-rate"), std::string::npos) << bad.err;
 }
 
 TEST_F(ReplayCli, BadArgumentsAndSessionsAreNamed) {

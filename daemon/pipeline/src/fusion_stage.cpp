@@ -1,5 +1,8 @@
 #include "geoposed/pipeline/fusion_stage.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace geoposed::pipeline {
 namespace {
 /// Real-time use: an epoch ends 100 ms after its last sentence rather than when the next
@@ -28,6 +31,8 @@ FusionStage::FusionStage(FusionStageConfig config, PoseSink& sink)
     T_B_C_ = Pose::from_isometry(config_.calibration.cam0->T_cam_imu.inverse());
     timeshift_cam_imu_ns_ = from_seconds(config_.calibration.cam0->timeshift_cam_imu_s);
   }
+  if (config_.pose_rate_hz > 0)
+    pose_period_ns_ = std::max<DurationNs>(1, std::llround(1e9 / config_.pose_rate_hz));
   if (config_.origin) {
     origin_source_ = config_.origin_source;
     start_estimator(*config_.origin);
@@ -56,8 +61,8 @@ void FusionStage::process(const Sample& sample) {
     }
     estimator_->add_imu(*imu);
     // (a sample the estimator rejected leaves its state at an older time: no pose)
-    if (config_.pose_at_imu && estimator_->initialised() &&
-        estimator_->state().x.t_ns == imu->t_ns) {
+    if (estimator_->initialised() && estimator_->state().x.t_ns == imu->t_ns &&
+        (on_pose_grid(imu->t_ns) || config_.pose_at_imu)) {
       const fusion::FilterState& state = estimator_->state();
       sink_.on_filter_pose(fusion::Estimator::to_pose_estimate(state, true), state);
       ++stats_.filter_poses;
@@ -112,6 +117,12 @@ void FusionStage::on_fix(const GnssFix& fix) {
   if (!estimator_) return;
   estimator_->add_gnss(fix);
   if (fix.has_position() && estimator_->initialised()) emit_filter_pose(fix.t_ns);
+}
+
+bool FusionStage::on_pose_grid(TimestampNs t) {
+  if (pose_period_ns_ == 0 || t < next_grid_pose_ns_) return false;
+  next_grid_pose_ns_ = (t / pose_period_ns_ + 1) * pose_period_ns_;
+  return true;
 }
 
 void FusionStage::emit_filter_pose(TimestampNs t) {

@@ -93,6 +93,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
   }
   config.tune = options.tune;
   config.pose_at_imu = options.pose_at_imu;
+  config.pose_rate_hz = options.pose_rate_hz;
 
   ReplayOutputs outputs;
   // The publishers first (latency), the result files (order does not matter to them) last.

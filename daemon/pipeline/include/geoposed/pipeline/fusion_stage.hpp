@@ -4,7 +4,8 @@
 // It owns the NMEA epoch assembler (sentences -> GNSS fixes) and the estimator, feeds
 // them every sample in the order given, and reports what comes out to a PoseSink:
 // the fused body pose at every camera frame time and at every GNSS fix (and, with
-// FusionStageConfig::pose_at_imu, at every IMU sample), the camera pose for every
+// FusionStageConfig::pose_at_imu, at every IMU sample; with pose_rate_hz, on a regular
+// grid), the camera pose for every
 // frame, and each GNSS fix. A plain single-threaded object: the same
 // samples in the same order give the same outputs, whatever thread runs it and however
 // fast; the pipeline guarantees that order (one producer, FIFO queue).
@@ -59,6 +60,10 @@ struct FusionStageConfig {
   /// The poses at GNSS fixes are still reported (late, for filter.tum); a live sink
   /// drops those from its stream (PublishingSink: strictly increasing times).
   bool pose_at_imu = false;
+  /// Also report the body pose at this rate on the session clock (0: off): at the first
+  /// IMU sample at or after each multiple of 1/rate. Gives rows where there are neither
+  /// camera frames nor GNSS fixes (an outage without images), e.g. for `bench`.
+  double pose_rate_hz = 0;
 };
 
 /// What the stage did, for summary.json.
@@ -96,6 +101,7 @@ class FusionStage {
   void on_fix(const GnssFix& fix);
   void start_estimator(const Geodetic& origin);
   void emit_filter_pose(TimestampNs t);
+  bool on_pose_grid(TimestampNs t);
 
   FusionStageConfig config_;
   PoseSink& sink_;
@@ -106,6 +112,8 @@ class FusionStage {
   std::optional<EnuFrame> world_;
   Pose T_B_C_;
   DurationNs timeshift_cam_imu_ns_ = 0;
+  DurationNs pose_period_ns_ = 0;      // from pose_rate_hz; 0: no grid
+  TimestampNs next_grid_pose_ns_ = 0;  // the next grid time to report at
   std::vector<GnssFix> fixes_;  // scratch
   FusionStageStats stats_;
 };

@@ -36,6 +36,7 @@ struct ReplayOptions {
   std::optional<Geodetic> config_origin;
   std::vector<PoseSink*> extra_sinks;  ///< e.g. the socket publisher; called on the fusion thread
   bool pose_at_imu = false;            ///< FusionStageConfig::pose_at_imu
+  double pose_rate_hz = 0;             ///< FusionStageConfig::pose_rate_hz
   /// Called on the reader thread with each sample just before it enters the queue (after
   /// pacing): where a live driver would hand it over. For latency tracing; must be cheap.
   std::function<void(const Sample&)> on_enqueue;

@@ -34,6 +34,7 @@ struct BatchOptions {
   std::optional<double> duration_s;  ///< passed to simulate as --duration
   bool no_slam = false;              ///< passed to replay
   bool no_camera = false;            ///< passed to simulate (no images: fusion-only runs)
+  double pose_rate_hz = 0;           ///< passed to replay as --pose-rate when > 0
   std::filesystem::path work_dir;    ///< sessions go to WORK/<scenario>-<seed>
   std::filesystem::path executable;  ///< the geoposed executable to run
   EvaluateOptions evaluate;
