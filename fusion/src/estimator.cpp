@@ -32,6 +32,13 @@ InitializerConfig initializer_config(const EstimatorConfig& c) {
   InitializerConfig i = c.init;
   i.p_BA = c.p_BA;
   i.use_magnetometer = i.use_magnetometer && c.mag.enabled;
+  // The same noise floor as the ZUPT detector's, and the configured gravity.
+  const double rate = std::max(c.imu_rate_hz, 1.0);
+  i.still.gravity_mps2 = c.gravity_mps2;
+  i.still.accel_std_max =
+      std::max(i.still.accel_std_max, 3.0 * c.imu_noise.accel_noise * std::sqrt(rate));
+  i.still.gyro_std_max =
+      std::max(i.still.gyro_std_max, 3.0 * c.imu_noise.gyro_noise * std::sqrt(rate));
   return i;
 }
 

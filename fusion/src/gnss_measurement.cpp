@@ -63,7 +63,7 @@ GnssConversion convert_gnss_fix(const GnssFix& fix, const EnuFrame& world, const
     const double sh_axis = sh / std::sqrt(2.0);
     cov_F = Eigen::Vector3d(sh_axis * sh_axis, sh_axis * sh_axis, sv * sv).asDiagonal();
   }
-  double scale = qscale;
+  double scale = qscale * t.sigma_scale * t.sigma_scale;
   if (fix.hdop && *fix.hdop > t.hdop_inflate_from) {
     const double f = *fix.hdop / t.hdop_inflate_from;
     scale *= f * f;

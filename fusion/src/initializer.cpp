@@ -41,14 +41,18 @@ std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
                                                        const StationaryDetector& det) {
   if (!gsf_.tilt_set() && det.mean_accel().norm() > 1.0) gsf_.set_tilt(det.mean_accel());
   gsf_.add_imu(s);
+  still_.add(s);
   if (!last_fix_) return std::nullopt;
   const GnssMeasurement& fix = *last_fix_;
   const double fix_age = to_seconds(s.t_ns - fix.t_ns);
   if (fix_age > config_.max_fix_age_s || fix_age < -config_.max_fix_age_s) return std::nullopt;
   const bool have_mag = config_.use_magnetometer && last_mag_ &&
                         std::fabs(to_seconds(s.t_ns - last_mag_->t_ns)) <= config_.max_mag_age_s;
-  const bool at_rest =
+  const bool det_rest =
       det.stationary() && to_seconds(det.stationary_for_ns()) >= config_.static_min_s;
+  const bool held_still =
+      still_.stationary() && to_seconds(still_.stationary_for_ns()) >= config_.static_min_s;
+  const bool at_rest = det_rest || held_still;
   double speed = 0.0;
   if (fix.velocity) speed = fix.velocity->v_WA.head<2>().norm();
   const bool moving = fix.velocity && speed >= config_.moving_min_speed_mps;
@@ -65,7 +69,7 @@ std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
     return std::nullopt;
   }
 
-  const Eigen::Vector3d f_B = det.mean_accel();
+  const Eigen::Vector3d f_B = det_rest || !held_still ? det.mean_accel() : still_.mean_accel();
   if (!(f_B.norm() > 1.0)) return std::nullopt;
   const Eigen::Quaterniond q_rp = attitude_from_gravity(f_B, 0.0);
   Eigen::Quaterniond q_WB;

@@ -144,8 +144,8 @@ origin: {latitude_deg: 47.07, longitude_deg: 15.44, height_m: 353.8}
 TEST(PipelineConfig, FusionTuningChangesOnlyTheKeysGiven) {
   const PipelineConfig c = parse_pipeline_config(R"(
 fusion:
-  magnetometer: {enabled: false, heading_sigma_deg: 6}
-  gnss: {error_correlation_s: 0}
+  magnetometer: {enabled: false, heading_sigma_deg: 6, norm_tolerance: 0.1, inclination_tolerance_deg: 5}
+  gnss: {error_correlation_s: 0, sigma_scale: 1.5}
   init: {assume_forward: true, gsf_max_sigma_deg: 10}
   history_s: 3.5
 )",
@@ -157,6 +157,9 @@ fusion:
   EXPECT_NEAR(e.mag.noise.sigma_heading_rad, 6.0 * M_PI / 180.0, 1e-12);
   EXPECT_EQ(e.mag.max_rate_hz, defaults.mag.max_rate_hz);  // not given
   EXPECT_EQ(e.gnss.error_correlation_s, 0.0);
+  EXPECT_EQ(e.gnss.sigma_scale, 1.5);
+  EXPECT_EQ(e.mag.norm_tolerance, 0.1);
+  EXPECT_NEAR(e.mag.inclination_tolerance_rad, 5.0 * M_PI / 180.0, 1e-12);
   EXPECT_EQ(e.gnss.velocity_sigma_mps, defaults.gnss.velocity_sigma_mps);
   EXPECT_TRUE(e.init.assume_forward);
   EXPECT_NEAR(e.init.gsf_max_sigma_rad, 10.0 * M_PI / 180.0, 1e-12);
@@ -167,6 +170,7 @@ fusion:
   expect_error("fusion:\n  gnss:\n    error_correlation_s: -1\n", 3,
                "fusion.gnss.error_correlation_s: must be >= 0");
   expect_error("fusion:\n  zupt: {enabled: maybe}\n", 2, "fusion.zupt.enabled");
+  expect_error("fusion:\n  gnss: {sigma_scale: 0}\n", 2, "fusion.gnss.sigma_scale");
   expect_error("fusion:\n  kalman: 1\n", 2, "unknown key fusion.kalman");
 }
 

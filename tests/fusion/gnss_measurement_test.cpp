@@ -17,16 +17,29 @@ GnssFix good_fix(const EnuFrame& world, const Eigen::Vector3d& p_W) {
   return f;
 }
 
+/// The reported covariance as it is (the default scales it: GnssTuning::sigma_scale).
+GnssTuning as_reported() {
+  GnssTuning t;
+  t.sigma_scale = 1.0;
+  return t;
+}
+
 TEST(GnssMeasurement, ConvertsPositionAndCovarianceIntoW) {
   const EnuFrame world(Geodetic{47.07, 15.44, 350.0});
   const GnssFix f = good_fix(world, Eigen::Vector3d(30.0, -20.0, 5.0));
-  const GnssConversion c = convert_gnss_fix(f, world, GnssTuning{});
+  const GnssConversion c = convert_gnss_fix(f, world, as_reported());
   ASSERT_TRUE(c.measurement);
   EXPECT_LT((c.measurement->position.p_WA - Eigen::Vector3d(30.0, -20.0, 5.0)).norm(), 1e-6);
   EXPECT_EQ(c.measurement->t_ns, 123);
   EXPECT_FALSE(c.measurement->position.horizontal_only);
   // Near the origin, ENU at the fix ~ W.
   EXPECT_NEAR(c.measurement->position.cov_W(1, 1), 9.0, 1e-4);
+  // sigma_scale multiplies every sigma (the default does not trust a consumer receiver).
+  GnssTuning t = as_reported();
+  t.sigma_scale = 1.5;
+  const Eigen::Matrix3d scaled = convert_gnss_fix(f, world, t).measurement->position.cov_W;
+  EXPECT_LT((scaled - 2.25 * c.measurement->position.cov_W).norm(), 1e-9);
+  EXPECT_GT(GnssTuning{}.sigma_scale, 1.0);
 }
 
 TEST(GnssMeasurement, RotatesFarAwayFixesExactly) {
@@ -47,7 +60,7 @@ TEST(GnssMeasurement, RotatesFarAwayFixesExactly) {
 
 TEST(GnssMeasurement, RejectsAndInflatesByQuality) {
   const EnuFrame world(Geodetic{47.0, 15.0, 0.0});
-  GnssTuning t;
+  GnssTuning t = as_reported();
   GnssFix f = good_fix(world, Eigen::Vector3d::Zero());
   f.quality = GnssQuality::kEstimated;
   EXPECT_EQ(convert_gnss_fix(f, world, t).reason, GnssRejectReason::kQuality);
@@ -86,7 +99,7 @@ TEST(GnssMeasurement, DopFallbackAnd2DAndVelocity) {
   f.speed_mps = 2.0;
   f.track_deg = 90.0;  // due east
   f.magnetic_variation_deg = 4.5;
-  GnssTuning t;
+  GnssTuning t = as_reported();
   const auto m = convert_gnss_fix(f, world, t).measurement;
   ASSERT_TRUE(m);
   EXPECT_TRUE(m->position.horizontal_only);

@@ -177,6 +177,7 @@ EstimatorConfig config_for(const SensorSetup& s) {
   c.mag.noise.sigma_heading_rad = 0.0;  // the synthetic field has no disturbances
   c.mag.max_rate_hz = s.mag_rate_hz;
   c.gnss.error_correlation_s = 0.0;  // the synthetic GNSS errors are white
+  c.gnss.sigma_scale = 1.0;          // and exactly as reported
   return c;
 }
 

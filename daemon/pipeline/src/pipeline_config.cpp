@@ -399,15 +399,22 @@ FusionTuning read_fusion(const Doc& d, const YAML::Node& n) {
            if (key == "history_s") {
              t.history_s = d.positive(v, "fusion.history_s");
            } else if (key == "magnetometer") {
-             d.each(v, "fusion.magnetometer", {"enabled", "max_rate_hz", "heading_sigma_deg"},
+             d.each(v, "fusion.magnetometer",
+                    {"enabled", "max_rate_hz", "heading_sigma_deg", "norm_tolerance",
+                     "inclination_tolerance_deg"},
                     [&](const std::string& k, const YAML::Node& x) {
                       const std::string w = "fusion.magnetometer." + k;
                       if (k == "enabled") t.mag_enabled = d.as<bool>(x, w);
                       if (k == "max_rate_hz") t.mag_max_rate_hz = d.positive(x, w);
                       if (k == "heading_sigma_deg") t.mag_heading_sigma_deg = d.positive(x, w);
+                      if (k == "norm_tolerance") t.mag_norm_tolerance = d.positive(x, w);
+                      if (k == "inclination_tolerance_deg")
+                        t.mag_inclination_tolerance_deg = d.positive(x, w);
                     });
            } else if (key == "gnss") {
-             d.each(v, "fusion.gnss", {"error_correlation_s", "velocity_sigma_mps", "use_velocity"},
+             d.each(v, "fusion.gnss",
+                    {"error_correlation_s", "velocity_sigma_mps", "use_velocity",
+                     "sigma_scale"},
                     [&](const std::string& k, const YAML::Node& x) {
                       const std::string w = "fusion.gnss." + k;
                       if (k == "error_correlation_s") {
@@ -417,6 +424,7 @@ FusionTuning read_fusion(const Doc& d, const YAML::Node& n) {
                       }
                       if (k == "velocity_sigma_mps") t.gnss_velocity_sigma_mps = d.positive(x, w);
                       if (k == "use_velocity") t.gnss_use_velocity = d.as<bool>(x, w);
+                      if (k == "sigma_scale") t.gnss_sigma_scale = d.positive(x, w);
                     });
            } else if (key == "zupt") {
              d.each(v, "fusion.zupt", {"enabled"}, [&](const std::string& k, const YAML::Node& x) {
@@ -441,9 +449,13 @@ void FusionTuning::apply(fusion::EstimatorConfig& c) const {
   if (mag_enabled) c.mag.enabled = *mag_enabled;
   if (mag_max_rate_hz) c.mag.max_rate_hz = *mag_max_rate_hz;
   if (mag_heading_sigma_deg) c.mag.noise.sigma_heading_rad = *mag_heading_sigma_deg * kDeg;
+  if (mag_norm_tolerance) c.mag.norm_tolerance = *mag_norm_tolerance;
+  if (mag_inclination_tolerance_deg)
+    c.mag.inclination_tolerance_rad = *mag_inclination_tolerance_deg * kDeg;
   if (gnss_error_correlation_s) c.gnss.error_correlation_s = *gnss_error_correlation_s;
   if (gnss_velocity_sigma_mps) c.gnss.velocity_sigma_mps = *gnss_velocity_sigma_mps;
   if (gnss_use_velocity) c.gnss.use_velocity = *gnss_use_velocity;
+  if (gnss_sigma_scale) c.gnss.sigma_scale = *gnss_sigma_scale;
   if (zupt_enabled) c.zupt.enabled = *zupt_enabled;
   if (init_assume_forward) c.init.assume_forward = *init_assume_forward;
   if (init_gsf_max_sigma_deg) c.init.gsf_max_sigma_rad = *init_gsf_max_sigma_deg * kDeg;

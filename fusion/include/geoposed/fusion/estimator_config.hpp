@@ -36,7 +36,9 @@ struct MagTuning {
   double max_rate_hz = 2.0;
   /// Disturbance check against the field seen at initialisation: reject a sample whose
   /// norm differs by more than this fraction, or whose inclination by more than this.
-  double norm_tolerance = 0.15;
+  /// (8%: a calibrated sensor's norm stays within a few percent; a facade's steel that
+  /// turns the heading by 10-20 deg adds 10-20% in the canyon-outage scenario.)
+  double norm_tolerance = 0.08;
   double inclination_tolerance_rad = 0.14;  ///< ~8 deg
   /// Reference field for the disturbance check; learned at automatic initialisation
   /// when not given.

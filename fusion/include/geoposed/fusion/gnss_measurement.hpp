@@ -20,6 +20,13 @@ namespace geoposed::fusion {
 struct GnssTuning {
   /// Covariance multiplier (sigma^2) by GnssQuality (index = enum value, 0..8); 0 rejects.
   std::array<double, 9> quality_variance_scale = {0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 1.0};
+  /// Multiplies the receiver's reported position sigma (GST, or DOP-based). Consumer
+  /// receivers understate their error, most where multipath dominates: the simulator's
+  /// consumer receiver by 1.3x in the open and 1.5x in a street canyon (per-axis RMS of
+  /// error / reported sigma; docs/fusion.md). 1.3 with the 40 s correlation below keeps
+  /// 95% coverage in the canyon and the 15-dof ANEES in its band (docs/BENCHMARKS.md).
+  /// Set 1 for a receiver whose reported accuracy has been checked against a survey.
+  double sigma_scale = 1.3;
   double uere_m = 4.0;             ///< user-equivalent range error for DOP-based sigma
   double default_sigma_h_m = 5.0;  ///< without covariance and DOPs
   double default_sigma_v_m = 10.0;
@@ -35,7 +42,7 @@ struct GnssTuning {
   /// Correlation time of the receiver's position error [s] (multipath, atmosphere): a
   /// fix dt after the previous one has its covariance scaled by max(1, this / dt).
   /// 0 treats fixes as independent.
-  double error_correlation_s = 80.0;
+  double error_correlation_s = 40.0;
 };
 
 enum class GnssRejectReason { kNone, kNoFix, kQuality, kHdop, kSatellites, kNonFinite };

@@ -50,6 +50,17 @@ struct InitialSigmas {
 struct InitializerConfig {
   InitialSigmas sigmas;
   double static_min_s = 0.5;  ///< at rest at least this long (plus the window)
+  /// "Held still" for a static start: the ZUPT detector's limits on the gyro reject a
+  /// hand's tremor (a tablet held still turns by tenths of a degree at 0.1-2 Hz), which
+  /// made every hand-held start a moving one with the gait in the gravity estimate (3.7
+  /// deg tilt error on square-walk). Still enough to take gravity from the mean specific
+  /// force is a quiet accelerometer over a longer window, whatever the tremor's rate.
+  StationaryDetectorConfig still = {.window_s = 1.0,
+                                    .accel_std_max = 0.08,
+                                    .gyro_std_max = 0.1,
+                                    .gyro_mean_max = 0.1,
+                                    .accel_norm_tolerance = 0.3,
+                                    .gravity_mps2 = 9.80665};
   double moving_min_speed_mps = 1.0;
   double max_fix_age_s = 1.0;  ///< the fix used must be this recent
   double max_mag_age_s = 0.5;
@@ -64,14 +75,15 @@ struct InitializerConfig {
 /// Collects the latest measurements and produces the first FilterState when it can.
 class Initializer {
  public:
-  explicit Initializer(const InitializerConfig& config) : config_(config), gsf_(config.gsf) {}
+  explicit Initializer(const InitializerConfig& config)
+      : config_(config), gsf_(config.gsf), still_(config.still) {}
 
   void add_gnss(const GnssMeasurement& m);
   /// `declination_rad` as the estimator resolved it for this sample.
   void add_mag(const MagSample& m, double declination_rad);
   /// Attempts an initialisation at the time of `s` (the latest IMU sample), given the
-  /// detector that has already seen `s`. `mean_f_B` is the mean specific force over the
-  /// detector window.
+  /// detector that has already seen `s` (at rest by it, or held still by
+  /// InitializerConfig::still: gravity then comes from that detector's mean).
   std::optional<FilterState> try_initialise(const ImuSample& s, const StationaryDetector& det);
 
   /// How the last initialisation was done ("static-mag", "moving-mag", "moving-gsf",
@@ -86,6 +98,7 @@ class Initializer {
   InitializerConfig config_;
   std::optional<GnssMeasurement> last_fix_;
   YawGsf gsf_;
+  StationaryDetector still_;  // InitializerConfig::still
   std::optional<MagSample> last_mag_;
   double last_declination_ = 0.0;
   const char* method_ = "";

@@ -72,8 +72,10 @@ struct DevicesConfig {
 struct FusionTuning {
   std::optional<bool> mag_enabled;
   std::optional<double> mag_max_rate_hz, mag_heading_sigma_deg;
+  std::optional<double> mag_norm_tolerance, mag_inclination_tolerance_deg;
   std::optional<double> gnss_error_correlation_s, gnss_velocity_sigma_mps;
   std::optional<bool> gnss_use_velocity;
+  std::optional<double> gnss_sigma_scale;
   std::optional<bool> zupt_enabled;
   std::optional<bool> init_assume_forward;
   std::optional<double> init_gsf_max_sigma_deg;
