@@ -69,6 +69,49 @@ TEST(Initializer, FromRestGetsRollPitchWithinNoiseAndYawFromTheMagnetometer) {
   EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
 }
 
+TEST(Initializer, AHandHeldStillStartsFromRestDespiteTremor) {
+  // A tablet held still: no translation, but roll/pitch tremor of 0.3 deg at ~1 Hz. The
+  // ZUPT detector's gyro limit rejects that; the initialiser's "held still" detector
+  // does not, and gravity from its 1 s mean gives roll/pitch to within the tremor.
+  testing::Trajectory hand;
+  hand.radius_m = 0.0;
+  hand.omega = 0.0;
+  hand.z_amp_m = 0.0;
+  hand.roll_amp = 0.3 * M_PI / 180.0;
+  hand.roll_omega = 2 * M_PI * 1.1;
+  hand.pitch_amp = 0.3 * M_PI / 180.0;
+  hand.pitch_omega = 2 * M_PI * 0.7;
+  hand.yaw0 = 1.0;
+  testing::SensorSetup s;
+  s.b_a0.setZero();
+  const auto sc = testing::make_scenario(hand, s, 4.0, 12);
+  InitializerConfig cfg;
+  cfg.p_BA = s.p_BA;
+  Initializer init(cfg);
+  StationaryDetector det;  // the ZUPT detector's defaults
+  bool det_ever_stationary = false;
+  std::optional<FilterState> st;
+  std::size_t gi = 0, mi = 0, k = 0;
+  for (; k < sc.imu.size(); ++k) {
+    const ImuSample& imu = sc.imu[k];
+    while (gi < sc.gnss.size() && sc.gnss[gi].t_ns <= imu.t_ns) init.add_gnss(sc.gnss[gi++]);
+    while (mi < sc.mag.size() && sc.mag[mi].t_ns <= imu.t_ns)
+      init.add_mag(sc.mag[mi++], s.declination_rad);
+    det_ever_stationary |= det.add(imu);
+    if ((st = init.try_initialise(imu, det))) break;
+  }
+  ASSERT_TRUE(st) << "no initialisation in 4 s";
+  EXPECT_FALSE(det_ever_stationary) << "the tremor should defeat the ZUPT detector";
+  EXPECT_STREQ(init.method(), "static-mag");
+  EXPECT_EQ(st->x.v_WB, Eigen::Vector3d::Zero());
+  const NominalState& truth = sc.truth[k];
+  ASSERT_EQ(truth.t_ns, st->x.t_ns);
+  const Eigen::Vector3d e_W = truth.q_WB * quat_log(st->x.q_WB.conjugate() * truth.q_WB);
+  EXPECT_LT(e_W.head<2>().norm(), 0.6 * M_PI / 180.0);  // within twice the tremor
+  const Eigen::Matrix3d Pt = st->P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta);
+  EXPECT_LT(e_W.head<2>().norm(), 3.0 * std::sqrt(Pt(0, 0)));
+}
+
 TEST(Initializer, WhileMovingTakesYawFromTheGnssCourse) {
   testing::Trajectory traj;
   traj.roll_amp = traj.pitch_amp = 0.0;
