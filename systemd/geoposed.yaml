@@ -50,10 +50,13 @@ calibration:
 # origin: {latitude_deg: 47.0707, longitude_deg: 15.4395, height_m: 353.8}
 
 # The estimator's tuning (docs/fusion.md); only the keys given change the defaults.
+# The values shown are the defaults.
 # fusion:
-#   magnetometer: {enabled: true, max_rate_hz: 2, heading_sigma_deg: 3}  # enabled: false
-#                                       # for a magnetometer without hard-iron calibration
-#   gnss: {error_correlation_s: 40, velocity_sigma_mps: 0.15, use_velocity: true}
+#   magnetometer: {enabled: true, max_rate_hz: 2, heading_sigma_deg: 5,  # enabled: false
+#                  norm_tolerance: 0.08,          # for a magnetometer without hard-iron
+#                  inclination_tolerance_deg: 8}  # calibration
+#   gnss: {error_correlation_s: 40, velocity_sigma_mps: 0.3, use_velocity: true,
+#          sigma_scale: 1.3}    # 1 for a receiver whose accuracy was checked on a survey
 #   zupt: {enabled: true}
 #   init: {assume_forward: false, gsf_max_sigma_deg: 15}
 #   history_s: 2
