@@ -30,6 +30,13 @@ class ReplayCli : public ::testing::Test {
   }
   static void TearDownTestSuite() { delete dir_; }
   static std::string session() { return (*dir_ / "s").string(); }
+  /// `geoposed replay SESSION --out DIR --no-slam EXTRA...`; its exit status.
+  static int replay_into(const testing::TempDir& out, std::vector<std::string> extra = {}) {
+    std::vector<std::string> argv = {GEOPOSED_BINARY, "replay",  session(),
+                                     "--out",         out.path().string(), "--no-slam"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return run(argv).exit_code;
+  }
   static testing::TempDir* dir_;
 };
 testing::TempDir* ReplayCli::dir_ = nullptr;
@@ -83,17 +90,9 @@ TEST_F(ReplayCli, SameInputsSameFilesWhateverThreadsOrSpeed) {
 
 TEST_F(ReplayCli, ImuPosesAddAPoseAtEveryImuSampleDeterministically) {
   testing::TempDir plain, a, b;
-  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", plain.path().string(), "--no-slam"})
-                .exit_code,
-            0);
-  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", a.path().string(), "--no-slam",
-                 "--imu-poses"})
-                .exit_code,
-            0);
-  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", b.path().string(), "--no-slam",
-                 "--imu-poses", "--sequential", "--speed", "50"})
-                .exit_code,
-            0);
+  ASSERT_EQ(replay_into(plain), 0);
+  ASSERT_EQ(replay_into(a, {"--imu-poses"}), 0);
+  ASSERT_EQ(replay_into(b, {"--imu-poses", "--sequential", "--speed", "50"}), 0);
   for (const char* f : {"filter.tum", "filter_cov.csv", "filter_state.csv"})
     EXPECT_TRUE(read_file(a / f) == read_file(b / f)) << f << " differs (threads, speed)";
   // Every row of the plain replay is still there (same values), and from the first pose
@@ -125,17 +124,9 @@ TEST_F(ReplayCli, ImuPosesAddAPoseAtEveryImuSampleDeterministically) {
 
 TEST_F(ReplayCli, PoseRateAddsAPoseAtTheFirstImuSampleOfEveryPeriod) {
   testing::TempDir plain, a, b;
-  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", plain.path().string(), "--no-slam"})
-                .exit_code,
-            0);
-  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", a.path().string(), "--no-slam",
-                 "--pose-rate", "4"})
-                .exit_code,
-            0);
-  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", b.path().string(), "--no-slam",
-                 "--pose-rate", "4", "--sequential", "--speed", "50"})
-                .exit_code,
-            0);
+  ASSERT_EQ(replay_into(plain), 0);
+  ASSERT_EQ(replay_into(a, {"--pose-rate", "4"}), 0);
+  ASSERT_EQ(replay_into(b, {"--pose-rate", "4", "--sequential", "--speed", "50"}), 0);
   for (const char* f : {"filter.tum", "filter_cov.csv", "filter_state.csv"})
     EXPECT_TRUE(read_file(a / f) == read_file(b / f)) << f << " differs (threads, speed)";
   const auto with = read_tum(a / "filter.tum");

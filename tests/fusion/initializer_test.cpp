@@ -29,6 +29,30 @@ TEST(Initializer, AttitudeHelpersInvertTheSensorModels) {
               1e-12);
 }
 
+/// Feeds `sc` sample by sample (GNSS and magnetometer up to each IMU time) until the
+/// initialiser succeeds. Returns the state and the index of the IMU sample it is at;
+/// `det_ever_stationary` says whether `det` (the ZUPT detector) ever said "at rest".
+struct InitRun {
+  std::optional<FilterState> state;
+  std::size_t imu_index = 0;
+  bool det_ever_stationary = false;
+};
+InitRun run_until_initialised(Initializer& init, const testing::Scenario& sc,
+                              const testing::SensorSetup& s) {
+  InitRun r;
+  StationaryDetector det;  // the ZUPT detector's defaults
+  std::size_t gi = 0, mi = 0;
+  for (; r.imu_index < sc.imu.size(); ++r.imu_index) {
+    const ImuSample& imu = sc.imu[r.imu_index];
+    while (gi < sc.gnss.size() && sc.gnss[gi].t_ns <= imu.t_ns) init.add_gnss(sc.gnss[gi++]);
+    while (mi < sc.mag.size() && sc.mag[mi].t_ns <= imu.t_ns)
+      init.add_mag(sc.mag[mi++], s.declination_rad);
+    r.det_ever_stationary |= det.add(imu);
+    if ((r.state = init.try_initialise(imu, det))) break;
+  }
+  return r;
+}
+
 TEST(Initializer, FromRestGetsRollPitchWithinNoiseAndYawFromTheMagnetometer) {
   testing::Trajectory still;
   still.stationary = true;
@@ -41,16 +65,8 @@ TEST(Initializer, FromRestGetsRollPitchWithinNoiseAndYawFromTheMagnetometer) {
   InitializerConfig cfg;
   cfg.p_BA = s.p_BA;
   Initializer init(cfg);
-  StationaryDetector det;
-  std::optional<FilterState> st;
-  std::size_t gi = 0, mi = 0;
-  for (const ImuSample& imu : sc.imu) {
-    while (gi < sc.gnss.size() && sc.gnss[gi].t_ns <= imu.t_ns) init.add_gnss(sc.gnss[gi++]);
-    while (mi < sc.mag.size() && sc.mag[mi].t_ns <= imu.t_ns)
-      init.add_mag(sc.mag[mi++], s.declination_rad);
-    det.add(imu);
-    if ((st = init.try_initialise(imu, det))) break;
-  }
+  const InitRun run = run_until_initialised(init, sc, s);
+  const std::optional<FilterState>& st = run.state;
   ASSERT_TRUE(st);
   EXPECT_STREQ(init.method(), "static-mag");
   const NominalState& truth = sc.truth.front();
@@ -88,23 +104,13 @@ TEST(Initializer, AHandHeldStillStartsFromRestDespiteTremor) {
   InitializerConfig cfg;
   cfg.p_BA = s.p_BA;
   Initializer init(cfg);
-  StationaryDetector det;  // the ZUPT detector's defaults
-  bool det_ever_stationary = false;
-  std::optional<FilterState> st;
-  std::size_t gi = 0, mi = 0, k = 0;
-  for (; k < sc.imu.size(); ++k) {
-    const ImuSample& imu = sc.imu[k];
-    while (gi < sc.gnss.size() && sc.gnss[gi].t_ns <= imu.t_ns) init.add_gnss(sc.gnss[gi++]);
-    while (mi < sc.mag.size() && sc.mag[mi].t_ns <= imu.t_ns)
-      init.add_mag(sc.mag[mi++], s.declination_rad);
-    det_ever_stationary |= det.add(imu);
-    if ((st = init.try_initialise(imu, det))) break;
-  }
+  const InitRun run = run_until_initialised(init, sc, s);
+  const std::optional<FilterState>& st = run.state;
   ASSERT_TRUE(st) << "no initialisation in 4 s";
-  EXPECT_FALSE(det_ever_stationary) << "the tremor should defeat the ZUPT detector";
+  EXPECT_FALSE(run.det_ever_stationary) << "the tremor should defeat the ZUPT detector";
   EXPECT_STREQ(init.method(), "static-mag");
   EXPECT_EQ(st->x.v_WB, Eigen::Vector3d::Zero());
-  const NominalState& truth = sc.truth[k];
+  const NominalState& truth = sc.truth[run.imu_index];
   ASSERT_EQ(truth.t_ns, st->x.t_ns);
   const Eigen::Vector3d e_W = truth.q_WB * quat_log(st->x.q_WB.conjugate() * truth.q_WB);
   EXPECT_LT(e_W.head<2>().norm(), 0.6 * M_PI / 180.0);  // within twice the tremor
