@@ -45,10 +45,7 @@ TEST(FusionTargets, SquareWalkTwentySeeds) {
     SCOPED_TRACE(run["seed"].get<int>());
     // Every seed, not only the mean: the fused position beats GNSS alone.
     EXPECT_LT(ate(run, "filter"), ate(run, "gnss"));
-    // Per seed the tilt target holds with a margin only after the first 20 s: the
-    // initial tilt comes from a moving start (hand tremor keeps the stationary detector
-    // off), 1.2 deg RMS in the first 20 s (docs/BENCHMARKS.md). The mean is checked above.
-    EXPECT_LT(rot["tilt"]["rmse"].get<double>(), 1.0);
+    EXPECT_LT(rot["tilt"]["rmse"].get<double>(), 0.5);
     EXPECT_LT(rot["yaw"]["rmse"].get<double>(), 3.0);
   }
   for (const json& t : j["scenarios"][0]["targets"])
