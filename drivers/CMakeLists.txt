@@ -9,6 +9,7 @@ add_library(geoposed_nmea
   src/nmea/parser.cpp
   src/nmea/epoch_assembler.cpp
   src/nmea/tpv_json.cpp
+  src/nmea/writer.cpp
   src/gnss_covariance.cpp
   src/clock_model.cpp
 )

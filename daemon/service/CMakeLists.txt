@@ -12,4 +12,4 @@ add_library(geoposed::service ALIAS geoposed_service)
 target_include_directories(geoposed_service PUBLIC include)
 target_link_libraries(geoposed_service
   PUBLIC geoposed::proto geoposed::core Threads::Threads
-  PRIVATE geoposed::options PkgConfig::SYSTEMD yaml-cpp spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE geoposed::nmea geoposed::options PkgConfig::SYSTEMD yaml-cpp spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)

@@ -36,7 +36,6 @@ add_library(geoposed_simulate
   src/renderer.cpp
   src/imu_model.cpp
   src/mag_model.cpp
-  src/nmea_writer.cpp
   src/gnss_model.cpp
   src/scenario.cpp
   src/simulator.cpp
@@ -46,6 +45,7 @@ add_library(geoposed::simulate ALIAS geoposed_simulate)
 target_include_directories(geoposed_simulate PUBLIC include)
 target_link_libraries(geoposed_simulate
   PUBLIC geoposed::core opencv_core
+  PRIVATE geoposed::nmea
   PRIVATE opencv_imgproc yaml-cpp fmt::fmt)
 
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/geoposed/scenarios

@@ -8,6 +8,7 @@
 #include <ctime>
 #include <nlohmann/json.hpp>
 
+#include "geoposed/drivers/nmea/writer.hpp"
 #include "geoposed/proto/geopose.hpp"
 
 namespace geoposed::service {
@@ -51,35 +52,11 @@ void put_time(ordered_json& j, const FusedState& s) {
   if (s.utc_unix_ns) j["time"] = iso8601(*s.utc_unix_ns);
 }
 
-std::string hhmmss(std::int64_t utc_unix_ns) {
-  const std::int64_t day_ns = 86'400'000'000'000LL;
-  std::int64_t tod = utc_unix_ns % day_ns;
-  if (tod < 0) tod += day_ns;
-  const std::int64_t cs = tod / 10'000'000;  // centiseconds
-  return fmt::format("{:02}{:02}{:02}.{:02}", cs / 360000, (cs / 6000) % 60, (cs / 100) % 60,
-                     cs % 100);
-}
+// Positions with 7 decimals of minutes (~0.2 mm): the fused pose is finer than a fix.
+std::string nmea_lat(double deg) { return drivers::nmea::nmea_latitude(deg, 7); }
+std::string nmea_lon(double deg) { return drivers::nmea::nmea_longitude(deg, 7); }
 
-std::string ddmmyy(std::int64_t utc_unix_ns) {
-  const std::time_t t = static_cast<std::time_t>(utc_unix_ns / 1'000'000'000LL);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  return fmt::format("{:02}{:02}{:02}", tm.tm_mday, tm.tm_mon + 1, tm.tm_year % 100);
-}
-
-/// Degrees and minutes with 7 decimals, rounded once (no "47" + "60.0000000").
-std::string nmea_angle(double deg, int degree_digits, char pos, char neg) {
-  const auto units = static_cast<long long>(std::llround(std::fabs(deg) * 60.0 * 1e7));
-  const long long per_degree = 60LL * 10'000'000LL;
-  return fmt::format("{:0{}}{:02}.{:07},{}", units / per_degree, degree_digits,
-                     (units % per_degree) / 10'000'000LL, units % 10'000'000LL,
-                     deg >= 0 ? pos : neg);
-}
-
-std::string nmea_lat(double deg) { return nmea_angle(deg, 2, 'N', 'S'); }
-std::string nmea_lon(double deg) { return nmea_angle(deg, 3, 'E', 'W'); }
-
-std::string sentence(const std::string& body) { return "$" + body + nmea_checksum(body) + "\r\n"; }
+std::string sentence(const std::string& body) { return drivers::nmea::nmea_sentence(body) + "\r\n"; }
 
 }  // namespace
 
@@ -215,16 +192,14 @@ std::string geopose_json(const FusedState& s) {
   return j.dump();
 }
 
-std::string nmea_checksum(const std::string& body) {
-  unsigned char c = 0;
-  for (char ch : body) c ^= static_cast<unsigned char>(ch);
-  return fmt::format("*{:02X}", c);
-}
-
 std::vector<std::string> nmea_sentences(const FusedState& s) {
   const Local l = local_frame(s);
-  const std::string time = s.utc_unix_ns ? hhmmss(*s.utc_unix_ns) : std::string();
-  const std::string date = s.utc_unix_ns ? ddmmyy(*s.utc_unix_ns) : std::string();
+  std::string time, date;
+  if (s.utc_unix_ns && *s.utc_unix_ns >= 0) {
+    const drivers::nmea::UtcFields utc = drivers::nmea::utc_fields(*s.utc_unix_ns);
+    time = drivers::nmea::nmea_time(utc);
+    date = drivers::nmea::nmea_date(utc);
+  }
   const int quality = s.fix ? static_cast<int>(s.fix->quality) : (s.pose.initialised ? 6 : 0);
   const bool valid = s.pose.initialised || quality > 0;
   auto dop = [&](std::optional<double> GnssFix::*field) {

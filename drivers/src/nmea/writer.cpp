@@ -1,28 +1,23 @@
-#include "geoposed/simulate/nmea_writer.hpp"
+#include "geoposed/drivers/nmea/writer.hpp"
 
 #include "geoposed/core/civil_date.hpp"
+#include "geoposed/drivers/nmea/parser.hpp"
 
 #include <fmt/format.h>
 
 #include <cmath>
 
-namespace geoposed::simulate {
-
-std::string nmea_checksum(std::string_view body) {
-  unsigned x = 0;
-  for (char c : body) x ^= static_cast<unsigned char>(c);
-  return fmt::format("{:02X}", x);
-}
+namespace geoposed::drivers::nmea {
 
 std::string nmea_sentence(std::string_view body) {
-  return fmt::format("${}*{}", body, nmea_checksum(body));
+  return fmt::format("${}*{:02X}", body, nmea_checksum(body));
 }
 
 bool nmea_checksum_ok(std::string_view line) {
   if (line.size() < 4 || line.front() != '$') return false;
   const std::size_t star = line.rfind('*');
   if (star == std::string_view::npos || star + 3 != line.size()) return false;
-  return nmea_checksum(line.substr(1, star - 1)) == line.substr(star + 1);
+  return fmt::format("{:02X}", nmea_checksum(line.substr(1, star - 1))) == line.substr(star + 1);
 }
 
 namespace {
@@ -75,4 +70,4 @@ std::string nmea_date(const UtcFields& f) {
   return fmt::format("{:02d}{:02d}{:02d}", f.day, f.month, f.year % 100);
 }
 
-}  // namespace geoposed::simulate
+}  // namespace geoposed::drivers::nmea

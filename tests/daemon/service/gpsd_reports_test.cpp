@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "geoposed/drivers/nmea/writer.hpp"
 #include "geoposed/service/gpsd_reports.hpp"
 
 namespace geoposed::service {
@@ -18,11 +19,6 @@ FusedState state() {
   s.pose.initialised = true;
   s.pose.p_WX = Eigen::Vector3d(0, 0, 0);
   return s;
-}
-
-TEST(GpsdReports, NmeaChecksumOfAKnownSentence) {
-  // The classic GGA example from the NMEA 0183 documentation, checksum 47.
-  EXPECT_EQ(nmea_checksum("GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,"), "*47");
 }
 
 TEST(GpsdReports, TpvLeavesOutWhatIsUnknown) {
@@ -92,8 +88,8 @@ TEST(GpsdReports, NmeaSentencesAreWellFormed) {
   for (const auto& line : v) {
     ASSERT_GE(line.size(), 5u);
     EXPECT_EQ(line.substr(line.size() - 2), "\r\n");
-    const auto star = line.find('*');
-    EXPECT_EQ(line.substr(star, 3), nmea_checksum(line.substr(1, star - 1)));
+    // A sentence the parser accepts (checksum included).
+    EXPECT_TRUE(drivers::nmea::nmea_checksum_ok(line.substr(0, line.size() - 2))) << line;
   }
 }
 

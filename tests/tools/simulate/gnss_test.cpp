@@ -10,13 +10,14 @@
 #include <fstream>
 #include <sstream>
 
-#include "geoposed/simulate/nmea_writer.hpp"
+#include "geoposed/drivers/nmea/writer.hpp"
 #include "geoposed/simulate/simulator.hpp"
 #include "temp_dir.hpp"
 #include "test_scenarios.hpp"
 
 namespace geoposed::simulate {
 namespace {
+using namespace drivers::nmea;  // the writer (and its checksum) under test
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -36,7 +37,7 @@ double nmea_angle(const std::string& v, const std::string& hemi, int degree_digi
 }
 
 TEST(NmeaWriter, ChecksumsAndFields) {
-  EXPECT_EQ(nmea_checksum("GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,"), "47");
+  EXPECT_EQ(nmea_checksum("GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,"), 0x47);
   EXPECT_TRUE(
       nmea_checksum_ok("$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47"));
   EXPECT_FALSE(

@@ -8,9 +8,18 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "geoposed/simulate/nmea_writer.hpp"
+#include "geoposed/drivers/nmea/writer.hpp"
 
 namespace geoposed::simulate {
+using drivers::nmea::nmea_checksum_ok;
+using drivers::nmea::nmea_date;
+using drivers::nmea::nmea_latitude;
+using drivers::nmea::nmea_longitude;
+using drivers::nmea::nmea_sentence;
+using drivers::nmea::nmea_time;
+using drivers::nmea::utc_fields;
+using drivers::nmea::UtcFields;
+
 namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kKnot = 1852.0 / 3600.0;  // m/s

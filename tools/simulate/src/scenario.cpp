@@ -10,10 +10,11 @@
 #include <stdexcept>
 
 #include "geoposed/core/error.hpp"
-#include "geoposed/simulate/nmea_writer.hpp"
+#include "geoposed/drivers/nmea/writer.hpp"
 
 namespace geoposed::simulate {
 namespace fs = std::filesystem;
+using drivers::nmea::utc_ns_from_civil;
 
 CameraConfig::CameraConfig() {
   CameraCalibration& c = calibration;

@@ -45,8 +45,6 @@ std::string sky_json(const GnssFix& fix);
 /// {"class":"GEOPOSE", ..., GeoPose Basic-Quaternion fields}: geoposed's own class.
 std::string geopose_json(const FusedState& s);
 
-/// "*HH" checksum of the characters between '$' and '*'.
-std::string nmea_checksum(const std::string& body);
 /// GGA, RMC, GSA, GST (talker GP), each "$...*HH\r\n".
 std::vector<std::string> nmea_sentences(const FusedState& s);
 

@@ -1,16 +1,17 @@
 #pragma once
-// Formatting of NMEA 0183 sentences as GNSS receivers send them (GN talker, NMEA 4.10
-// GSA with system id): checksums, latitude/longitude fields, UTC time and date fields.
+// Writing NMEA 0183: sentence framing with its checksum, latitude/longitude fields, UTC
+// time and date fields. Used by the simulator (sentences as receivers send them) and by
+// the gpsd-compatible endpoint (sentences from the fused pose), so that both write what
+// the parser (parser.hpp) reads.
 
 #include <cstdint>
 #include <string>
 #include <string_view>
 
-namespace geoposed::simulate {
+namespace geoposed::drivers::nmea {
 
-/// XOR of the characters between '$' and '*' (exclusive), as two upper-case hex digits.
-std::string nmea_checksum(std::string_view body);
-/// "$" + body + "*" + checksum.
+/// "$" + body + "*" + the checksum as two upper-case hex digits (parser.hpp's
+/// nmea_checksum); no line ending.
 std::string nmea_sentence(std::string_view body);
 /// True when `line` is "$BODY*HH" with the right checksum.
 bool nmea_checksum_ok(std::string_view line);
@@ -35,4 +36,4 @@ std::string nmea_time(const UtcFields& f);
 /// "ddmmyy"
 std::string nmea_date(const UtcFields& f);
 
-}  // namespace geoposed::simulate
+}  // namespace geoposed::drivers::nmea
