@@ -30,6 +30,7 @@
 #include <sstream>
 #include <thread>
 
+#include "activated_connect.hpp"
 #include "child.hpp"
 #include "geoposed/client.hpp"
 #include "geoposed/core/geodesy.hpp"
@@ -155,7 +156,8 @@ TEST_F(ReplayService, SocketActivatedReplayServesSixteenClientsTheWholeStream) {
 
   // The first connection makes systemd-socket-activate exec the daemon.
   std::vector<Client> clients;
-  for (int i = 0; i < kClients; ++i) clients.push_back(Client::connect(sock.string(), 20000));
+  clients.push_back(testing::connect_when_listening(sock.string(), 20000));
+  for (int i = 1; i < kClients; ++i) clients.push_back(Client::connect(sock.string(), 20000));
   EXPECT_EQ(clients[0].hello().protocol_major(), 1u);
   for (auto& c : clients)
     c.subscribe({v1::STREAM_POSE, v1::STREAM_CAMERA_POSE, v1::STREAM_GNSS, v1::STREAM_KEYFRAME,

@@ -14,6 +14,7 @@
 #include <mutex>
 #include <thread>
 
+#include "activated_connect.hpp"
 #include "child.hpp"
 #include "geoposed/client.hpp"
 #include "geoposed/core/tum.hpp"
@@ -80,7 +81,8 @@ TEST(ServiceProcess, SocketActivatedNotifyingServerServesSixteenClients) {
   ASSERT_TRUE(std::filesystem::exists(sock)) << server.err();
 
   std::vector<Client> clients;
-  for (int i = 0; i < kClients; ++i) clients.push_back(Client::connect(sock.string(), 10000));
+  clients.push_back(testing::connect_when_listening(sock.string(), 10000));
+  for (int i = 1; i < kClients; ++i) clients.push_back(Client::connect(sock.string(), 10000));
   EXPECT_EQ(clients[0].hello().protocol_major(), 1u);
 
   // A garbage client: an HTTP request is not a frame (its "length" is far too big).
