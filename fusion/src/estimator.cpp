@@ -17,28 +17,25 @@ std::size_t history_capacity(const EstimatorConfig& c) {
   return static_cast<std::size_t>(std::max(64.0, std::ceil(n)));
 }
 
-StationaryDetectorConfig detector_config(const EstimatorConfig& c) {
-  StationaryDetectorConfig d = c.zupt.detector;
+/// `d` with the configured gravity and its limits never below 3 sigma of the per-sample
+/// sensor noise, so a noisy IMU at rest still counts as at rest.
+StationaryDetectorConfig with_noise_floor(StationaryDetectorConfig d, const EstimatorConfig& c) {
   d.gravity_mps2 = c.gravity_mps2;
-  // Never below 3 sigma of the per-sample sensor noise, so a noisy IMU at rest still
-  // counts as at rest.
   const double rate = std::max(c.imu_rate_hz, 1.0);
   d.accel_std_max = std::max(d.accel_std_max, 3.0 * c.imu_noise.accel_noise * std::sqrt(rate));
   d.gyro_std_max = std::max(d.gyro_std_max, 3.0 * c.imu_noise.gyro_noise * std::sqrt(rate));
   return d;
 }
 
+StationaryDetectorConfig detector_config(const EstimatorConfig& c) {
+  return with_noise_floor(c.zupt.detector, c);
+}
+
 InitializerConfig initializer_config(const EstimatorConfig& c) {
   InitializerConfig i = c.init;
   i.p_BA = c.p_BA;
   i.use_magnetometer = i.use_magnetometer && c.mag.enabled;
-  // The same noise floor as the ZUPT detector's, and the configured gravity.
-  const double rate = std::max(c.imu_rate_hz, 1.0);
-  i.still.gravity_mps2 = c.gravity_mps2;
-  i.still.accel_std_max =
-      std::max(i.still.accel_std_max, 3.0 * c.imu_noise.accel_noise * std::sqrt(rate));
-  i.still.gyro_std_max =
-      std::max(i.still.gyro_std_max, 3.0 * c.imu_noise.gyro_noise * std::sqrt(rate));
+  i.still = with_noise_floor(i.still, c);
   return i;
 }
 
