@@ -120,10 +120,6 @@ int run_bench(const BenchArgs& a) {
     b.duration_s = a.duration;
     b.no_slam = a.no_slam;
     b.no_camera = a.no_camera;
-    if (a.pose_rate && !(*a.pose_rate >= 0 && std::isfinite(*a.pose_rate))) {
-      std::cerr << "geoposed bench: --pose-rate: expected a rate in Hz >= 0\n";
-      return 2;
-    }
     // Without images filter.tum would have rows at GNSS fixes only, and an outage none.
     b.pose_rate_hz = a.pose_rate.value_or(a.no_camera ? 10.0 : 0.0);
     b.work_dir = a.work_dir.empty() ? fs::path("bench-work") : fs::path(a.work_dir);
@@ -185,7 +181,8 @@ void register_bench(CLI::App& app, int& exit_code) {
   batch->add_flag("--no-camera", a->no_camera, "Passed to simulate: sessions without images");
   batch->add_option("--pose-rate", a->pose_rate,
                     "Passed to replay: filter poses also at HZ (default 10 with --no-camera, "
-                    "so that stretches without fixes are evaluated; else 0)");
+                    "so that stretches without fixes are evaluated; else 0)")
+      ->check(CLI::Range(0.0, 10000.0));
   batch->add_option("--work", a->work_dir, "Where sessions and outputs go (default ./bench-work)");
   batch->add_option("--geoposed", a->executable,
                     "The geoposed executable to run (default: this one, /proc/self/exe)");

@@ -3,7 +3,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <cmath>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -89,10 +88,6 @@ int run_replay_command(const ReplayArgs& a) {
   o.slam = !a.no_slam;
   o.sequential = a.sequential;
   o.pose_at_imu = a.imu_poses;
-  if (!(a.pose_rate_hz >= 0) || !std::isfinite(a.pose_rate_hz)) {
-    std::cerr << "geoposed replay: --pose-rate: expected a rate in Hz >= 0\n";
-    return 2;
-  }
   o.pose_rate_hz = a.pose_rate_hz;
   if (!(a.linger_s >= 0)) {
     std::cerr << "geoposed replay: --linger: expected seconds >= 0\n";
@@ -213,7 +208,8 @@ void register_replay(CLI::App& app, int& exit_code) {
   cmd->add_option("--pose-rate", args->pose_rate_hz,
                   "Also output the fused body pose at HZ on the session clock (filter.tum "
                   "and the POSE stream), also where there are neither frames nor fixes "
-                  "(0: off, the default)");
+                  "(0: off, the default)")
+      ->check(CLI::Range(0.0, 10000.0));
   cmd->add_option("--wait-clients", args->wait_clients,
                   "With --socket/--gpsd: serve, but start replaying only once N clients "
                   "are there (pose socket: subscribed; gpsd: ?WATCH enabled), so that each "
