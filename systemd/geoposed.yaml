@@ -12,8 +12,10 @@ service:
   # off. Under systemd the endpoint comes from geoposed.socket (FileDescriptorName=gpsd).
   gpsd: ""
   gpsd_rate_hz: 10         # TPV/ATT/NMEA reports per second at most
-  client_queue: 512        # frames queued per client before its oldest are dropped
-  max_clients: 256
+  client_queue: 512        # frames queued per client before its oldest are dropped (<= 65536)
+  max_clients: 256         # pose-socket clients at once (<= 4096)
+  max_gpsd_clients: 256    # gpsd-endpoint clients at once, a separate limit (<= 4096)
+  idle_timeout_s: 60       # close clients without a subscription / ?WATCH and no request; 0: never
   status_period_s: 1.0
 
 logging:

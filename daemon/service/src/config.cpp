@@ -1,7 +1,9 @@
 #include "geoposed/service/config.hpp"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -13,6 +15,14 @@ namespace {
 
 std::size_t line_of(const YAML::Node& n) { return static_cast<std::size_t>(n.Mark().line + 1); }
 
+// Upper bounds of the numeric service keys: far above any use, low enough that the
+// values stay meaningful (queue memory, descriptors, periods in nanoseconds).
+constexpr std::size_t kMaxClientQueue = 65536;
+constexpr std::size_t kMaxClients = 4096;
+constexpr double kMaxRateHz = 10000.0;
+constexpr double kMaxStatusPeriodS = 3600.0;
+constexpr double kMaxIdleTimeoutS = 86400.0;
+
 template <typename T>
 T get(const YAML::Node& n, const std::string& key, const std::filesystem::path& file) {
   try {
@@ -20,6 +30,36 @@ T get(const YAML::Node& n, const std::string& key, const std::filesystem::path& 
   } catch (const YAML::Exception&) {
     throw InputError(file, line_of(n), key + ": '" + n.Scalar() + "' is not a valid value");
   }
+}
+
+/// A number in [lo, hi] (finite).
+double get_number(const YAML::Node& n, const std::string& key, const std::filesystem::path& file,
+                  double lo, double hi) {
+  const double x = get<double>(n, key, file);
+  if (!std::isfinite(x) || x < lo || x > hi)
+    throw InputError(
+        file, line_of(n),
+        fmt::format("{}: {} is out of range (expected {} to {})", key, n.Scalar(), lo, hi));
+  return x;
+}
+
+/// A count in [lo, hi]: a whole number (written as 512, or 5e2).
+std::size_t get_count(const YAML::Node& n, const std::string& key,
+                      const std::filesystem::path& file, std::size_t lo, std::size_t hi) {
+  const double x = get_number(n, key, file, static_cast<double>(lo), static_cast<double>(hi));
+  if (x != std::floor(x))
+    throw InputError(file, line_of(n), key + ": '" + n.Scalar() + "' is not a whole number");
+  return static_cast<std::size_t>(x);
+}
+
+/// A rate bound [Hz]: > 0, at most kMaxRateHz.
+double get_rate(const YAML::Node& n, const std::string& key, const std::filesystem::path& file) {
+  const double hz = get<double>(n, key, file);
+  if (!(hz > 0 && hz <= kMaxRateHz))
+    throw InputError(file, line_of(n),
+                     fmt::format("{}: {} is out of range (expected > 0 and at most {} Hz)", key,
+                                 n.Scalar(), kMaxRateHz));
+  return hz;
 }
 
 }  // namespace
@@ -70,19 +110,18 @@ ServiceConfig parse_service_config(const std::string& yaml, const std::filesyste
               name + ": '" + p.gpsd_address + "' is not HOST:PORT or an absolute path");
         c.gpsd_given = !p.gpsd_address.empty();
       } else if (key == "gpsd_rate_hz") {
-        p.gpsd_rate_hz = get<double>(v, name, file);
-        if (!(p.gpsd_rate_hz > 0)) throw InputError(file, line_of(v), name + ": must be > 0");
+        p.gpsd_rate_hz = get_rate(v, name, file);
       } else if (key == "client_queue") {
-        const long n = get<long>(v, name, file);
-        if (n < 2) throw InputError(file, line_of(v), name + ": must be at least 2");
-        p.client_queue_frames = static_cast<std::size_t>(n);
+        p.client_queue_frames = get_count(v, name, file, 2, kMaxClientQueue);
       } else if (key == "max_clients") {
-        const long n = get<long>(v, name, file);
-        if (n < 1) throw InputError(file, line_of(v), name + ": must be at least 1");
-        p.max_clients = static_cast<std::size_t>(n);
+        p.max_clients = get_count(v, name, file, 1, kMaxClients);
+      } else if (key == "max_gpsd_clients") {
+        p.max_gpsd_clients = get_count(v, name, file, 1, kMaxClients);
       } else if (key == "status_period_s") {
-        p.status_period_s = get<double>(v, name, file);
+        p.status_period_s = get_number(v, name, file, 0.0, kMaxStatusPeriodS);
         if (!(p.status_period_s > 0)) throw InputError(file, line_of(v), name + ": must be > 0");
+      } else if (key == "idle_timeout_s") {
+        p.idle_timeout_s = get_number(v, name, file, 0.0, kMaxIdleTimeoutS);
       } else {
         throw InputError(file, line_of(kv.first), "unknown key " + name);
       }

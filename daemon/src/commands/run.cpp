@@ -98,6 +98,8 @@ void reload(const RunArgs& args, Loaded& current, service::Publisher& publisher)
   if (a.socket_group != b.socket_group) restart.push_back("service.socket_group");
   if (a.gpsd_address != b.gpsd_address && args.gpsd.empty()) restart.push_back("service.gpsd");
   if (a.max_clients != b.max_clients) restart.push_back("service.max_clients");
+  if (a.max_gpsd_clients != b.max_gpsd_clients) restart.push_back("service.max_gpsd_clients");
+  if (a.idle_timeout_s != b.idle_timeout_s) restart.push_back("service.idle_timeout_s");
   if (current.restart_sections != next.restart_sections)
     restart.push_back("devices/calibration/origin/fusion");
   const auto join = [](const std::vector<std::string>& v) {

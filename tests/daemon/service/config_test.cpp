@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 #include "geoposed/core/error.hpp"
 #include "geoposed/service/config.hpp"
 
@@ -15,6 +18,8 @@ TEST(ServiceConfig, ReadsTheExampleConfiguration) {
   EXPECT_EQ(c.publisher.socket_group, "geoposed");
   EXPECT_EQ(c.publisher.gpsd_address, "");
   EXPECT_EQ(c.publisher.client_queue_frames, 512u);
+  EXPECT_EQ(c.publisher.max_gpsd_clients, 256u);
+  EXPECT_EQ(c.publisher.idle_timeout_s, 60.0);
   EXPECT_EQ(c.log_level, "info");
 }
 
@@ -53,6 +58,36 @@ TEST(ServiceConfig, ErrorsNameFileLineAndKey) {
   EXPECT_NE(error_of("logging:\n  level: loud\n").find("g.yaml:2: logging.level"),
             std::string::npos);
   EXPECT_NE(error_of("service: [\n").find("g.yaml:"), std::string::npos);
+}
+
+TEST(ServiceConfig, NumbersOutsideTheirBoundsAreErrorsNamingTheKey) {
+  EXPECT_EQ(error_of("service:\n  client_queue: 1e12\n"),
+            "g.yaml:2: service.client_queue: 1e12 is out of range (expected 2 to 65536)");
+  const std::vector<std::string> out_of_range = {
+      "client_queue: 65537", "client_queue: 1",        "client_queue: 2.5",
+      "max_clients: 4097",   "max_clients: 0",         "max_gpsd_clients: 1e9",
+      "gpsd_rate_hz: 10001", "gpsd_rate_hz: .inf",     "gpsd_rate_hz: .nan",
+      "gpsd_rate_hz: 0",     "status_period_s: 1e300", "status_period_s: .nan",
+      "idle_timeout_s: -1",  "idle_timeout_s: 1e9"};
+  for (const std::string& bad : out_of_range) {
+    const std::string key = bad.substr(0, bad.find(':'));
+    EXPECT_NE(error_of("service:\n  socket: /a\n  " + bad + "\n").find("g.yaml:3: service." + key),
+              std::string::npos)
+        << bad;
+  }
+}
+
+TEST(ServiceConfig, LimitsAtTheirBoundsAreTaken) {
+  const auto c = parse_service_config(
+      "service:\n  client_queue: 65536\n  max_clients: 4096\n  max_gpsd_clients: 8\n"
+      "  gpsd_rate_hz: 10000\n  idle_timeout_s: 0\n  status_period_s: 3600\n",
+      "g.yaml");
+  EXPECT_EQ(c.publisher.client_queue_frames, 65536u);
+  EXPECT_EQ(c.publisher.max_clients, 4096u);
+  EXPECT_EQ(c.publisher.max_gpsd_clients, 8u);
+  EXPECT_EQ(c.publisher.gpsd_rate_hz, 10000.0);
+  EXPECT_EQ(c.publisher.idle_timeout_s, 0.0);
+  EXPECT_EQ(c.publisher.status_period_s, 3600.0);
 }
 
 }  // namespace

@@ -5,13 +5,20 @@
 // Threads: one event-loop thread (epoll) owns every socket and every client. The
 // pipeline calls the publish_*() functions from its own threads; they copy the value
 // into a bounded hand-over queue (a mutex held for a push, never across I/O) and wake
-// the loop through an eventfd. They never block on a client and never wait for the
-// loop: when the hand-over queue is full the oldest item is dropped and counted.
+// the loop through an eventfd. They never block on a client. When the hand-over queue
+// is full, by default (live) the oldest item is dropped, counted and logged (rate-
+// limited); published messages are numbered (Envelope.sequence) as they are handed
+// over, so such a drop is a sequence gap for clients. With block_when_full (replay)
+// the caller waits for the loop to make room instead: it then waits for the loop's
+// CPU only, never for a client, and never once stop() has begun.
 //
 // Clients: each has a bounded queue of frames. A client that does not read loses its
 // OLDEST frames (counted; it is told with a DropNotice before the next frame it gets,
 // and in its Status); a client whose socket fails is dropped; a client that sends a
-// malformed or oversized message is disconnected with a logged reason. Nothing one
+// malformed or oversized message, or whose input makes its handling fail, is
+// disconnected with a logged reason. A client that neither subscribes (pose socket)
+// nor enables ?WATCH (gpsd) for idle_timeout_s is closed. Clients over the limit of
+// their endpoint are told why (a Goodbye; a gpsd ERROR line) and closed. Nothing one
 // client does affects another.
 //
 // Sockets: the pose socket is taken from systemd socket activation (sd_listen_fds;
@@ -46,7 +53,14 @@ struct PublisherConfig {
   bool socket_activation = true;          ///< accept sockets from systemd (LISTEN_FDS)
   std::size_t client_queue_frames = 512;  ///< per-client queue bound
   std::size_t handover_capacity = 8192;   ///< pipeline -> loop bound
-  std::size_t max_clients = 256;          ///< pose-socket clients at once (>= 64)
+  /// A full hand-over queue makes publish*() wait for room (replay: lose nothing)
+  /// instead of dropping its oldest item (live: never hold up the estimator).
+  bool block_when_full = false;
+  std::size_t max_clients = 256;       ///< pose-socket clients at once
+  std::size_t max_gpsd_clients = 256;  ///< gpsd-endpoint clients at once (a separate limit)
+  /// A client that has no subscription (pose socket) / no ?WATCH enabled (gpsd) and
+  /// sends no request for this long is closed [s]; 0: never.
+  double idle_timeout_s = 60.0;
   /// SO_SNDBUF of client sockets [bytes]; 0: the system default. Bounds the kernel
   /// memory a stalled client holds, beyond its queue.
   int client_send_buffer = 0;
@@ -76,7 +90,7 @@ struct PublisherLimits {
 
 struct PublisherStats {
   std::uint64_t published = 0;         ///< items handed over by the pipeline
-  std::uint64_t handover_dropped = 0;  ///< dropped because the loop fell behind
+  std::uint64_t handover_dropped = 0;  ///< dropped because the loop fell behind (or after stop)
   std::uint64_t client_dropped = 0;    ///< frames dropped from slow clients' queues
   std::uint64_t clients_disconnected_for_errors = 0;
   std::uint32_t clients = 0;        ///< pose-socket clients now
@@ -99,7 +113,8 @@ class Publisher {
   /// removes the socket it created, joins the loop. Idempotent.
   void stop();
 
-  // ---- called by the pipeline, from any thread; never block ----
+  // ---- called by the pipeline, from any thread; never block on a client (they wait
+  // for room in the hand-over queue only with block_when_full) ----
   /// The world frame's origin (needed before poses can be given WGS84 positions;
   /// poses published before it are dropped and counted).
   void set_origin(const Geodetic& origin);
