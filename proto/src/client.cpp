@@ -26,6 +26,9 @@ Client Client::connect(const std::string& socket_path, int timeout_ms) {
   Client c(fd);
   auto first = c.next(timeout_ms);
   if (!first) throw ClientError(socket_path + ": no hello from the server");
+  if (first->has_goodbye())
+    throw ClientError(socket_path +
+                      ": the server refused the connection: " + first->goodbye().reason());
   if (!first->has_hello()) throw ClientError(socket_path + ": first message is not a hello");
   c.hello_ = first->hello();
   if (c.hello_.protocol_major() != proto::kProtocolMajor)

@@ -14,9 +14,12 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <bitset>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <deque>
 #include <filesystem>
@@ -26,11 +29,13 @@
 #include <stdexcept>
 #include <thread>
 #include <unordered_map>
+#include <utility>
 #include <variant>
 
 #include "geoposed/proto/convert.hpp"
 #include "geoposed/proto/framing.hpp"
 #include "geoposed/service/gpsd_reports.hpp"
+#include "geoposed/service/rate.hpp"
 
 namespace geoposed::service {
 namespace {
@@ -42,6 +47,8 @@ using Clock = std::chrono::steady_clock;
 constexpr std::uint32_t kMaxClientFrameBytes = 64 * 1024;
 /// Largest pending gpsd command line.
 constexpr std::size_t kMaxGpsdLine = 8192;
+/// At most one hand-over drop warning per this period (the first drop is logged at once).
+constexpr auto kDropWarningPeriod = std::chrono::seconds(5);
 
 struct CalibrationItem {
   CameraCalibration calibration;
@@ -49,6 +56,38 @@ struct CalibrationItem {
 };
 using Item =
     std::variant<Geodetic, PoseEstimate, GnssFix, CalibrationItem, StatusReport, PublisherLimits>;
+
+/// Whether an item is a message published to clients (numbered), not an instruction.
+bool is_published_message(const Item& item) {
+  return !std::holds_alternative<StatusReport>(item) &&
+         !std::holds_alternative<PublisherLimits>(item);
+}
+
+/// A hand-over queue entry. Published messages get their Envelope.sequence as they are
+/// handed over, so that an item dropped from the hand-over queue is a gap clients see.
+struct Handover {
+  Item item;
+  std::uint64_t sequence = 0;  ///< 0: not a published message
+};
+
+/// Rate limit of the hand-over drop warning: the first drop at once, then at most one
+/// warning per kDropWarningPeriod, each with the drops since the previous one.
+class DropWarnings {
+ public:
+  /// Counts one drop at `now`; returns how many drops to report now (0: not yet).
+  std::uint64_t count(Clock::time_point now) {
+    ++unreported_;
+    if (last_ && now - *last_ < kDropWarningPeriod) return 0;
+    last_ = now;
+    return std::exchange(unreported_, 0);
+  }
+  /// The drops not reported yet (then 0).
+  std::uint64_t take_unreported() { return std::exchange(unreported_, 0); }
+
+ private:
+  std::optional<Clock::time_point> last_;
+  std::uint64_t unreported_ = 0;
+};
 
 std::string errno_text() { return std::strerror(errno); }
 
@@ -64,6 +103,51 @@ Frame make_frame(const v1::Envelope& e) {
   return std::make_shared<const std::string>(proto::encode_frame(e));
 }
 Frame make_line(const std::string& s) { return std::make_shared<const std::string>(s + "\r\n"); }
+
+/// JSON text of a reply that may contain a client's bytes: invalid UTF-8 becomes U+FFFD
+/// (nlohmann's default, throwing type_error.316, would let one byte end the loop).
+template <typename Json>
+std::string dump_client_text(const Json& j) {
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+/// A gpsd ERROR object.
+std::string gpsd_error_json(const std::string& message) {
+  nlohmann::ordered_json j;
+  j["class"] = "ERROR";
+  j["message"] = message;
+  return dump_client_text(j);
+}
+
+/// An Envelope{goodbye}: the server closes the connection after it.
+v1::Envelope goodbye(const std::string& reason) {
+  v1::Envelope e;
+  e.mutable_goodbye()->set_reason(reason);
+  return e;
+}
+
+/// `seconds` (a configuration value) as a clock duration, saturated to [0, one year].
+Clock::duration duration_of_seconds(double seconds) {
+  constexpr double kYear = 365.0 * 86400.0;
+  const double s = std::isnan(seconds) ? 0.0 : std::clamp(seconds, 0.0, kYear);
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+/// Milliseconds from `now` until `deadline` for epoll_wait: rounded up, at most a minute.
+int wait_ms(Clock::time_point now, Clock::time_point deadline) {
+  if (deadline <= now) return 0;
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now).count();
+  return static_cast<int>(std::min<std::int64_t>(ms + 1, 60'000));
+}
+
+/// Reads and discards what a client sent and we will not handle, so that closing the
+/// socket ends the connection with a FIN (TCP sends a reset, which may destroy the
+/// reply, when unread data is left).
+void discard_input(int fd) {
+  char buf[4096];
+  for (int round = 0; round < 16; ++round)
+    if (::recv(fd, buf, sizeof buf, MSG_DONTWAIT) <= 0) return;
+}
 
 /// One connected client (pose socket or gpsd endpoint).
 struct Conn {
@@ -84,8 +168,12 @@ struct Conn {
   std::string inbuf;
   bool watch = false, json = false, nmea = false, ext = false;
   TimestampNs last_gpsd_t = std::numeric_limits<TimestampNs>::min();
+  /// Its connection or latest request: it is idle from then on while not active().
+  Clock::time_point last_request = Clock::now();
 
   std::string name() const { return fmt::format("{} client #{}", gpsd ? "gpsd" : "pose", id); }
+  /// Subscribed (pose socket) / ?WATCH enabled (gpsd): not subject to the idle timeout.
+  bool active() const { return gpsd ? watch : streams.any(); }
 };
 
 /// Unix listening socket at `path`: a stale socket file is replaced, a live one is an error.
@@ -209,8 +297,12 @@ struct Publisher::Impl {
   std::atomic<bool> stopping{false};
   bool started = false, stopped = false;
 
-  std::mutex mu;  // guards handover
-  std::deque<Item> handover;
+  std::mutex mu;                 // guards handover, next_sequence, loop_serving, drop_warnings
+  std::condition_variable room;  // handover has room, or the loop stopped serving
+  std::deque<Handover> handover;
+  std::uint64_t next_sequence = 0;  // the latest Envelope.sequence given out
+  bool loop_serving = false;        // the loop drains handover (block_when_full may wait)
+  DropWarnings drop_warnings;
 
   std::atomic<std::uint64_t> published{0}, handover_dropped{0}, client_dropped{0},
       error_disconnects{0};
@@ -226,25 +318,54 @@ struct Publisher::Impl {
   std::optional<Frame> calibration_frame;
   std::optional<StatusReport> status;
   std::optional<FusedState> fused;
-  std::uint64_t seq = 0;
   std::uint64_t no_origin_dropped = 0;
   Clock::time_point start_time = Clock::now();
+  Clock::time_point next_idle_check = Clock::time_point::max();
 
   explicit Impl(PublisherConfig c) : cfg(std::move(c)) {}
+  // The eventfd outlives stop(): a publish() racing with stop() may still write to it.
+  ~Impl() {
+    if (evfd >= 0) ::close(evfd);
+  }
 
+  /// Hands an item to the loop. A full queue drops its oldest item, or with
+  /// block_when_full waits for room while the loop serves.
   void push(Item item) {
     bool was_empty;
+    std::uint64_t drops_to_report = 0;
     {
-      std::lock_guard lock(mu);
+      std::unique_lock lock(mu);
+      if (cfg.block_when_full)
+        room.wait(lock,
+                  [this] { return handover.size() < cfg.handover_capacity || !loop_serving; });
       was_empty = handover.empty();
       if (handover.size() >= cfg.handover_capacity) {
         handover.pop_front();
         handover_dropped.fetch_add(1, std::memory_order_relaxed);
+        drops_to_report = drop_warnings.count(Clock::now());
       }
-      handover.push_back(std::move(item));
+      const std::uint64_t sequence = is_published_message(item) ? ++next_sequence : 0;
+      handover.push_back({std::move(item), sequence});
     }
     published.fetch_add(1, std::memory_order_relaxed);
+    if (drops_to_report > 0) warn_handover_dropped(drops_to_report);
     if (was_empty) wake();
+  }
+
+  void warn_handover_dropped(std::uint64_t n) const {
+    spdlog::warn(
+        "publisher: {} item(s) dropped from the hand-over queue ({} in all): the loop fell "
+        "behind; clients see the lost messages as sequence gaps",
+        n, handover_dropped.load(std::memory_order_relaxed));
+  }
+
+  /// Stops waits in push() for good (stop(), or the loop ended).
+  void stop_serving() {
+    {
+      std::lock_guard lock(mu);
+      loop_serving = false;
+    }
+    room.notify_all();
   }
 
   void wake() {
@@ -320,10 +441,34 @@ struct Publisher::Impl {
     }
     if (c.streams.any()) nsubscribed.fetch_sub(1, std::memory_order_relaxed);
     if (c.gpsd && c.watch) ngpsd_watching.fetch_sub(1, std::memory_order_relaxed);
+    // (counted out before the close: a client that sees EOF sees the counters without it)
+    (c.gpsd ? ngpsd : nclients).fetch_sub(1, std::memory_order_relaxed);
     ::epoll_ctl(epfd, EPOLL_CTL_DEL, c.fd, nullptr);
     ::close(c.fd);
-    (c.gpsd ? ngpsd : nclients).fetch_sub(1, std::memory_order_relaxed);
     conns.erase(c.fd);  // destroys c
+  }
+
+  /// A client's last message in its protocol: a Goodbye frame, a gpsd ERROR line.
+  static Frame last_words(bool gpsd, const std::string& reason) {
+    return gpsd ? make_line(gpsd_error_json(reason)) : make_frame(goodbye(reason));
+  }
+
+  /// Queues `reason` for `c` as its last message, sends what the socket takes now, and
+  /// closes it (c is then gone).
+  void close_with_reason(Conn& c, const std::string& reason) {
+    if (!enqueue(c, last_words(c.gpsd, reason))) return;  // the write failed: closed
+    discard_input(c.fd);
+    close_conn(c, reason, false);
+  }
+
+  /// Tells a client that is not taken (over its endpoint's limit) why, and closes it.
+  static void refuse(int fd, bool gpsd, const std::string& reason) {
+    const Frame f = last_words(gpsd, reason);
+    // A new socket's send buffer is empty: the few bytes go in one call, or not at all.
+    [[maybe_unused]] const ssize_t n =
+        ::send(fd, f->data(), f->size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    discard_input(fd);
+    ::close(fd);
   }
 
   void accept_all(int lfd, bool gpsd) {
@@ -334,9 +479,14 @@ struct Publisher::Impl {
         if (errno != EAGAIN && errno != EWOULDBLOCK) spdlog::warn("accept: {}", errno_text());
         return;
       }
-      if (conns.size() >= cfg.max_clients) {
-        spdlog::warn("refusing a client: {} clients connected (max_clients)", conns.size());
-        ::close(fd);
+      // Each endpoint has its own limit, so that one cannot lock out the other.
+      const std::size_t connected = (gpsd ? ngpsd : nclients).load(std::memory_order_relaxed);
+      const std::size_t limit = gpsd ? cfg.max_gpsd_clients : cfg.max_clients;
+      if (connected >= limit) {
+        const std::string why = fmt::format("too many clients: {} of {} connected ({})", connected,
+                                            limit, gpsd ? "max_gpsd_clients" : "max_clients");
+        spdlog::warn("refusing a {} client: {}", gpsd ? "gpsd" : "pose", why);
+        refuse(fd, gpsd, why);
         continue;
       }
       if (cfg.client_send_buffer > 0)
@@ -351,12 +501,42 @@ struct Publisher::Impl {
       add_fd(fd, EPOLLIN);
       (gpsd ? ngpsd : nclients).fetch_add(1, std::memory_order_relaxed);
       spdlog::debug("{} connected", ref.name());
+      note_request(ref);  // the idle timeout runs from the connection
       if (gpsd) {
         enqueue(ref, make_line(version_json(cfg.software_version)));
       } else {
         enqueue(ref, make_frame(hello()));
       }
     }
+  }
+
+  Clock::duration idle_timeout() const { return duration_of_seconds(cfg.idle_timeout_s); }
+
+  /// A request from `c`, or its connection: its idle time starts again.
+  void note_request(Conn& c) {
+    c.last_request = Clock::now();
+    if (cfg.idle_timeout_s > 0)
+      next_idle_check = std::min(next_idle_check, c.last_request + idle_timeout());
+  }
+
+  /// Closes, with a reason, the clients that are not active() and have sent no request
+  /// for idle_timeout_s; schedules the next check.
+  void close_idle_clients(Clock::time_point now) {
+    next_idle_check = Clock::time_point::max();
+    if (!(cfg.idle_timeout_s > 0)) return;
+    const Clock::duration timeout = idle_timeout();
+    std::vector<Conn*> idle;
+    for (auto& [fd, c] : conns) {
+      if (c->active()) continue;
+      const Clock::time_point due = c->last_request + timeout;
+      if (due <= now)
+        idle.push_back(c.get());
+      else
+        next_idle_check = std::min(next_idle_check, due);
+    }
+    for (Conn* c : idle)
+      close_with_reason(*c, fmt::format("idle for {} s without {} (idle_timeout_s)",
+                                        cfg.idle_timeout_s, c->gpsd ? "?WATCH" : "a subscription"));
   }
 
   v1::Envelope hello() const {
@@ -481,6 +661,7 @@ struct Publisher::Impl {
         close_conn(c, "protocol error: " + c.decoder.error(), true);
         return false;
       }
+      note_request(c);
       if (e.has_subscribe()) {
         const bool was = c.streams.any();
         c.streams.reset();
@@ -528,6 +709,7 @@ struct Publisher::Impl {
       std::string cmd = c.inbuf.substr(start, end - start);
       c.inbuf.erase(0, end + 1);
       while (!cmd.empty() && (cmd.back() == '\r' || cmd.back() == ' ')) cmd.pop_back();
+      note_request(c);
       if (!gpsd_command(c, cmd)) return false;
     }
   }
@@ -548,12 +730,8 @@ struct Publisher::Impl {
 
   bool gpsd_command(Conn& c, const std::string& cmd) {
     auto reply = [&](const std::string& line) { return enqueue(c, make_line(line)); };
-    auto error = [&](const std::string& msg) {
-      nlohmann::ordered_json j;
-      j["class"] = "ERROR";
-      j["message"] = msg;
-      return reply(j.dump());
-    };
+    // (the message may quote the client's bytes: gpsd_error_json replaces invalid UTF-8)
+    auto error = [&](const std::string& msg) { return reply(gpsd_error_json(msg)); };
     const std::size_t eq = cmd.find('=');
     const std::string verb = cmd.substr(0, eq);
     if (verb == "?VERSION") return reply(version_json(cfg.software_version));
@@ -648,7 +826,7 @@ struct Publisher::Impl {
     for (Conn* c : targets) {
       if (pose_t && c->max_rate_hz > 0) {
         TimestampNs& last = c->last_pose_t[stream == v1::STREAM_CAMERA_POSE ? 1 : 0];
-        const auto gap = static_cast<TimestampNs>(1e9 / c->max_rate_hz);
+        const DurationNs gap = period_ns_of_rate(c->max_rate_hz);
         if (last != std::numeric_limits<TimestampNs>::min() && *pose_t - last < gap) continue;
         last = *pose_t;
       }
@@ -656,11 +834,14 @@ struct Publisher::Impl {
     }
   }
 
-  void handle(Geodetic& g) {
+  // handle(item, sequence): one hand-over item on the loop thread; `sequence` is the
+  // Envelope.sequence given to it in push() (0 for the items that are not messages).
+
+  void handle(Geodetic& g, std::uint64_t sequence) {
     origin = g;
     world.emplace(g);
     v1::Envelope e;
-    e.set_sequence(++seq);
+    e.set_sequence(sequence);
     *e.mutable_origin()->mutable_origin() = proto::to_message(g);
     const Frame f = make_frame(e);
     broadcast(v1::STREAM_POSE, f);
@@ -673,7 +854,7 @@ struct Publisher::Impl {
     for (Conn* c : others) enqueue(*c, f);
   }
 
-  void handle(PoseEstimate& p) {
+  void handle(PoseEstimate& p, std::uint64_t sequence) {
     if (!world) {
       if (no_origin_dropped++ == 0)
         spdlog::warn("poses published before the world origin are dropped");
@@ -681,7 +862,7 @@ struct Publisher::Impl {
     }
     const GnssQuality q = last_fix ? last_fix->quality : GnssQuality::kInvalid;
     v1::Envelope e;
-    e.set_sequence(++seq);
+    e.set_sequence(sequence);
     v1::Stream stream;
     if (p.source == PoseSource::kKeyframe) {
       *e.mutable_keyframe() = proto::to_keyframe_message(p, *world, utc_minus_host);
@@ -705,7 +886,7 @@ struct Publisher::Impl {
 
   void publish_gpsd(const FusedState& s) {
     std::vector<Conn*> targets;
-    const auto gap = cfg.gpsd_rate_hz > 0 ? static_cast<TimestampNs>(1e9 / cfg.gpsd_rate_hz) : 0;
+    const DurationNs gap = period_ns_of_rate(cfg.gpsd_rate_hz);
     for (auto& [fd, c] : conns) {
       if (!c->gpsd || !c->watch || !(c->json || c->nmea)) continue;
       if (c->last_gpsd_t != std::numeric_limits<TimestampNs>::min() &&
@@ -738,11 +919,11 @@ struct Publisher::Impl {
     }
   }
 
-  void handle(GnssFix& f) {
+  void handle(GnssFix& f, std::uint64_t sequence) {
     if (f.utc_unix_ns) utc_minus_host = *f.utc_unix_ns - f.t_ns;
     last_fix = f;
     v1::Envelope e;
-    e.set_sequence(++seq);
+    e.set_sequence(sequence);
     *e.mutable_gnss_fix() = proto::to_message(f);
     broadcast(v1::STREAM_GNSS, make_frame(e));
     std::vector<Conn*> targets;
@@ -753,28 +934,29 @@ struct Publisher::Impl {
     for (Conn* c : targets) enqueue(*c, sky);
   }
 
-  void handle(CalibrationItem& c) {
+  void handle(CalibrationItem& c, std::uint64_t sequence) {
     v1::Envelope e;
-    e.set_sequence(++seq);
+    e.set_sequence(sequence);
     *e.mutable_calibration() = proto::to_message(c.calibration, c.name);
     calibration_frame = make_frame(e);
     broadcast(v1::STREAM_CALIBRATION, *calibration_frame);
   }
 
-  void handle(StatusReport& s) { status = std::move(s); }
-  void handle(PublisherLimits& l) {
+  void handle(StatusReport& s, std::uint64_t) { status = std::move(s); }
+  void handle(PublisherLimits& l, std::uint64_t) {
     cfg.gpsd_rate_hz = l.gpsd_rate_hz;
     cfg.client_queue_frames = std::max<std::size_t>(2, l.client_queue_frames);
     cfg.status_period_s = l.status_period_s;
   }
 
   void drain() {
-    std::deque<Item> items;
+    std::deque<Handover> items;
     {
       std::lock_guard lock(mu);
       items.swap(handover);
     }
-    for (auto& item : items) std::visit([this](auto& x) { handle(x); }, item);
+    if (cfg.block_when_full) room.notify_all();
+    for (auto& h : items) std::visit([&](auto& x) { handle(x, h.sequence); }, h.item);
   }
 
   void send_status_to_subscribers() {
@@ -796,39 +978,60 @@ struct Publisher::Impl {
     if (fd == gpsd_fd) return accept_all(gpsd_fd, true);
     auto it = conns.find(fd);
     if (it == conns.end()) return;
-    Conn& c = *it->second;
-    if (ev.events & EPOLLIN) {
+    const std::uint64_t id = it->second->id;
+    // Whatever a client's input makes fail costs that client its connection, not the
+    // loop (and so every other client).
+    try {
+      serve_client(*it->second, ev.events);
+    } catch (const std::exception& e) {
+      close_after_failure(fd, id, e.what());
+    } catch (...) {
+      close_after_failure(fd, id, "unknown exception");
+    }
+  }
+
+  /// One client's events: input, hang-up, room to write.
+  void serve_client(Conn& c, std::uint32_t events) {
+    const int fd = c.fd;
+    if (events & EPOLLIN) {
       on_readable(c);
       if (conns.find(fd) == conns.end()) return;
-    } else if (ev.events & (EPOLLERR | EPOLLHUP)) {
+    } else if (events & (EPOLLERR | EPOLLHUP)) {
       close_conn(c, "hung up", false);
       return;
     }
-    if (ev.events & EPOLLOUT) flush(c);
+    if (events & EPOLLOUT) flush(c);
+  }
+
+  /// Closes the client `id` on `fd` (if still connected) after its handling threw.
+  void close_after_failure(int fd, std::uint64_t id, const std::string& what) {
+    const auto it = conns.find(fd);
+    if (it == conns.end() || it->second->id != id) return;
+    close_conn(*it->second, "handling its input failed: " + what, true);
   }
 
   void run() {
     epoll_event events[64];
     const auto period = [this] {
-      return std::chrono::duration_cast<Clock::duration>(
-          std::chrono::duration<double>(cfg.status_period_s > 0 ? cfg.status_period_s : 1.0));
+      return duration_of_seconds(cfg.status_period_s > 0 ? cfg.status_period_s : 1.0);
     };
     auto next_status = Clock::now() + period();
     while (!stopping.load()) {
-      const auto now = Clock::now();
-      const int timeout_ms = static_cast<int>(std::max<std::int64_t>(
-          0, std::chrono::duration_cast<std::chrono::milliseconds>(next_status - now).count() + 1));
+      const int timeout_ms = wait_ms(Clock::now(), std::min(next_status, next_idle_check));
       const int n = ::epoll_wait(epfd, events, 64, timeout_ms);
       if (n < 0 && errno != EINTR) {
         spdlog::error("epoll_wait: {}", errno_text());
         break;
       }
       for (int i = 0; i < n; ++i) dispatch(events[i]);
-      if (Clock::now() >= next_status) {
+      const auto now = Clock::now();
+      if (now >= next_status) {
         send_status_to_subscribers();
         next_status = Clock::now() + period();
       }
+      if (now >= next_idle_check) close_idle_clients(now);
     }
+    stop_serving();  // from here on a full hand-over queue drops (nothing drains it)
     // Deliver what is already published, for a bounded time.
     drain();
     const auto deadline = Clock::now() + std::chrono::milliseconds(500);
@@ -872,6 +1075,11 @@ void Publisher::start() {
   }
   d.start_time = Clock::now();
   d.started = true;
+  {
+    std::lock_guard lock(d.mu);
+    d.loop_serving = true;
+    if (!d.handover.empty()) d.wake();  // published before start()
+  }
   d.loop = std::thread([&d] { d.run(); });
 }
 
@@ -879,6 +1087,7 @@ void Publisher::stop() {
   Impl& d = *impl_;
   if (!d.started || d.stopped) return;
   d.stopped = true;
+  d.stop_serving();  // a publish() waiting for room returns; later ones do not wait
   d.stopping.store(true);
   d.wake();
   if (d.loop.joinable()) d.loop.join();
@@ -886,8 +1095,13 @@ void Publisher::stop() {
   if (d.gpsd_fd >= 0) ::close(d.gpsd_fd);
   if (d.own_socket) ::unlink(d.sock_path.c_str());
   if (d.own_gpsd_socket) ::unlink(d.gpsd_addr.c_str());
-  ::close(d.evfd);
-  ::close(d.epfd);
+  ::close(d.epfd);  // (the eventfd is closed with Impl: a racing publish() may write to it)
+  std::uint64_t unreported;
+  {
+    std::lock_guard lock(d.mu);
+    unreported = d.drop_warnings.take_unreported();
+  }
+  if (unreported > 0) d.warn_handover_dropped(unreported);
 }
 
 void Publisher::set_origin(const Geodetic& origin) { impl_->push(origin); }

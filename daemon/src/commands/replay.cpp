@@ -114,6 +114,9 @@ int run_replay_command(const ReplayArgs& a) {
     }
     if (!a.socket.empty()) pc.socket_path = a.socket;
     if (!a.gpsd.empty()) pc.gpsd_address = a.gpsd;
+    // A replay can run faster than the publisher: it waits for the publisher's loop
+    // rather than lose poses in the hand-over (slow clients still lose their oldest).
+    pc.block_when_full = true;
     if (!serve && (a.wait_clients > 0 || a.linger_s > 0)) {
       std::cerr << "geoposed replay: --wait-clients and --linger need --socket or --gpsd "
                    "(or service.socket/service.gpsd in --config)\n";

@@ -30,7 +30,8 @@ class ClientError : public std::runtime_error {
 class Client {
  public:
   /// Connects to the Unix stream socket and reads the server hello (waits up to
-  /// `timeout_ms`). Throws ClientError naming the socket on failure.
+  /// `timeout_ms`). Throws ClientError naming the socket on failure (with the reason
+  /// when the server refuses the connection with a Goodbye).
   static Client connect(const std::string& socket_path, int timeout_ms = 5000);
 
   Client(Client&& other) noexcept;

@@ -18,8 +18,8 @@ target_compile_definitions(gpsd_clients_tests PRIVATE
   FAKE_PUBLISHER_BINARY="$<TARGET_FILE:fake_publisher>")
 add_dependencies(gpsd_clients_tests fake_publisher)
 
-geoposed_test(service_tests SOURCES publisher_test.cpp gpsd_reports_test.cpp config_test.cpp
-  logging_test.cpp
+geoposed_test(service_tests SOURCES publisher_test.cpp publisher_clients_test.cpp
+  gpsd_reports_test.cpp config_test.cpp logging_test.cpp
   LIBS geoposed::service geoposed::nmea geoposed::client geoposed::core nlohmann_json::nlohmann_json)
 target_compile_definitions(service_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")

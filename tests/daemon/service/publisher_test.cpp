@@ -1,11 +1,16 @@
 // The Publisher in-process: many clients, decimation, oversized messages, latched
-// messages, counters.
+// messages, counters, the hand-over queue's drop and back-pressure modes.
 
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <cstdlib>
+#include <functional>
+#include <future>
+#include <iostream>
 #include <thread>
 
 #include "geoposed/client.hpp"
@@ -154,6 +159,127 @@ TEST(Publisher, PosesBeforeTheOriginAreDroppedAndCounted) {
   }
   EXPECT_EQ(t, std::vector<std::int64_t>{pose(1).t_ns});
   EXPECT_EQ(publish_dropped, 1u);
+}
+
+/// Reads `c` until its next origin frame; returns that frame's sequence number.
+std::uint64_t origin_sequence(Client& c) {
+  for (auto e = c.next(5000); e; e = c.next(5000))
+    if (e->has_origin()) return e->sequence();
+  ADD_FAILURE() << "no origin";
+  return 0;
+}
+
+/// What one client got of the published messages, up to the first GNSS fix.
+struct Received {
+  std::uint64_t messages = 0;  // numbered (published) messages received
+  std::uint64_t gaps = 0;      // numbers missing between them
+  std::uint64_t last = 0;      // the fix's sequence number
+  bool drop_notice = false;
+};
+
+Received receive_until_fix(Client& c, std::uint64_t previous) {
+  Received r;
+  for (auto e = c.next(5000); e; e = c.next(5000)) {
+    r.drop_notice |= e->has_drop_notice();
+    if (e->sequence() == 0) continue;
+    EXPECT_GT(e->sequence(), previous);
+    r.gaps += e->sequence() - previous - 1;
+    previous = e->sequence();
+    ++r.messages;
+    if (e->has_gnss_fix()) break;
+  }
+  r.last = previous;
+  return r;
+}
+
+TEST(Publisher, HandoverDropsAreSequenceGapsCountedInStats) {
+  testing::TempDir dir;
+  PublisherConfig cfg;
+  cfg.socket_path = (dir / "s.sock").string();
+  cfg.handover_capacity = 1;         // the loop cannot keep up with a tight publish loop
+  cfg.client_queue_frames = 200000;  // the client itself loses nothing
+  Publisher pub(cfg);
+  pub.start();
+  Client c = Client::connect(cfg.socket_path);
+  c.subscribe({v1::STREAM_POSE, v1::STREAM_GNSS});
+  wait_subscribed(pub, 1);
+  pub.set_origin({0, 0, 0});
+  const std::uint64_t first = origin_sequence(c);
+  ASSERT_EQ(first, 1u);
+  int poses = 0;
+  for (int round = 0; round < 100 && pub.stats().handover_dropped == 0; ++round)
+    for (int k = 0; k < 1000; ++k) pub.publish(pose(poses++));
+  ASSERT_GT(pub.stats().handover_dropped, 0u)
+      << "the loop kept up with " << poses << " poses: nothing to check";
+  // The newest item is never the one dropped: the fix arrives, after all that was kept.
+  pub.publish(GnssFix{});
+  const Received r = receive_until_fix(c, first);
+  EXPECT_FALSE(r.drop_notice);
+  EXPECT_EQ(r.last, static_cast<std::uint64_t>(poses) + 2);  // origin, poses, fix
+  EXPECT_EQ(r.gaps, pub.stats().handover_dropped);
+  EXPECT_EQ(r.messages + r.gaps, static_cast<std::uint64_t>(poses) + 1);
+}
+
+TEST(Publisher, BlockWhenFullLosesNothingFromAFastProducer) {
+  testing::TempDir dir;
+  PublisherConfig cfg;
+  cfg.socket_path = (dir / "s.sock").string();
+  cfg.handover_capacity = 4;
+  cfg.block_when_full = true;
+  cfg.client_queue_frames = 65536;
+  Publisher pub(cfg);
+  pub.start();
+  Client c = Client::connect(cfg.socket_path);
+  c.subscribe({v1::STREAM_POSE, v1::STREAM_GNSS});
+  wait_subscribed(pub, 1);
+  constexpr int kPoses = 20000;
+  std::thread producer([&] {
+    pub.set_origin({0, 0, 0});
+    for (int i = 0; i < kPoses; ++i) pub.publish(pose(i));
+    pub.publish(GnssFix{});
+  });
+  const std::uint64_t first = origin_sequence(c);
+  const Received r = receive_until_fix(c, first);
+  producer.join();
+  EXPECT_EQ(first, 1u);
+  EXPECT_FALSE(r.drop_notice);
+  EXPECT_EQ(r.gaps, 0u);
+  EXPECT_EQ(r.messages, static_cast<std::uint64_t>(kPoses) + 1);
+  EXPECT_EQ(r.last, static_cast<std::uint64_t>(kPoses) + 2);
+  EXPECT_EQ(pub.stats().handover_dropped, 0u);
+}
+
+/// Runs `f` on its own thread; a call that has not returned after 30 s is a deadlock,
+/// which ends the test program (a blocked thread cannot be cancelled).
+void returns_without_deadlock(const char* what, const std::function<void()>& f) {
+  auto done = std::async(std::launch::async, f);
+  if (done.wait_for(std::chrono::seconds(30)) != std::future_status::ready) {
+    std::cerr << what << ": still waiting after 30 s (deadlock)\n";
+    std::_Exit(1);
+  }
+  done.get();
+}
+
+TEST(Publisher, BlockWhenFullNeverWaitsOnceStopping) {
+  testing::TempDir dir;
+  PublisherConfig cfg;
+  cfg.socket_path = (dir / "s.sock").string();
+  cfg.handover_capacity = 1;
+  cfg.block_when_full = true;
+  Publisher pub(cfg);
+  pub.start();
+  pub.set_origin({0, 0, 0});
+  // A producer waiting for room while stop() runs, and one publishing after stop():
+  // the loop that would make room is gone, so waiting would never end.
+  returns_without_deadlock("publish() during and after stop()", [&] {
+    std::thread producer([&] {
+      for (int i = 0; i < 100000; ++i) pub.publish(pose(i));
+    });
+    pub.stop();
+    producer.join();
+    for (int i = 0; i < 3; ++i) pub.publish(pose(i));
+  });
+  EXPECT_GT(pub.stats().published, 100000u);
 }
 
 }  // namespace
