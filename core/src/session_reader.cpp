@@ -1,6 +1,7 @@
 #include "geoposed/core/session_reader.hpp"
 
 #include <opencv2/imgcodecs.hpp>
+#include <utility>
 
 #include "geoposed/core/error.hpp"
 #include "text.hpp"
@@ -15,6 +16,14 @@ double StreamStats::mean_rate_hz() const {
 
 /// Reads one stream's data file row by row and turns rows into samples. It owns the
 /// rules of each row type; the reader owns the merge.
+///
+/// Time order: a row is handed out only once the row after it has been read (one row of
+/// lookahead, so memory does not grow with the file). When row k+1 goes back before row
+/// k, the row before them decides which one is wrong: if t[k+1] >= t[k-1], row k was a
+/// spike (one far-off timestamp) and is skipped as a "timestamp outlier"; otherwise row
+/// k+1 is skipped as "timestamp decreases" (as is every later row before t[k-1]: a clock
+/// that stepped back). The first row has no row before it: it is a spike if the next two
+/// rows (or all there are, when fewer) are before it.
 class SessionReader::StreamCursor {
  public:
   StreamCursor(StreamId id, const fs::path& dir)
@@ -28,6 +37,45 @@ class SessionReader::StreamCursor {
   /// The next good sample, or nullopt at end of file. Bad rows go to `skip`.
   template <typename SkipFn>
   std::optional<Sample> read(SkipFn&& skip) {
+    // A file that grows while it is read (a session being recorded): go on from EOF.
+    if (in_.eof()) in_.clear();
+    for (;;) {
+      std::optional<Row> next = next_row(skip);
+      if (!pending_) {
+        if (!next) return std::nullopt;
+        pending_ = std::move(next);
+        continue;
+      }
+      if (!next || next->t >= pending_->t) {  // pending_ is in order: hand it out
+        std::optional<Sample> out = emit();
+        pending_ = std::move(next);
+        return out;
+      }
+      // `next` goes back before pending_: one of them is wrong.
+      if (pending_is_spike(*next, skip)) {
+        skip(SkippedRow{path_, pending_->line, "timestamp outlier",
+                        std::to_string(pending_->t) + " is beyond the rows around it (next: " +
+                            std::to_string(next->t) + ")"});
+        pending_ = std::move(next);
+      } else {
+        skip(SkippedRow{path_, next->line, "timestamp decreases",
+                        std::to_string(next->t) + " after " + std::to_string(pending_->t)});
+      }
+    }
+  }
+
+ private:
+  /// A parsed row not handed out yet.
+  struct Row {
+    Sample sample;
+    TimestampNs t = 0;
+    std::size_t line = 0;
+  };
+
+  /// The next parsed row (the pushed-back one first), or nullopt at end of file.
+  template <typename SkipFn>
+  std::optional<Row> next_row(SkipFn&& skip) {
+    if (pushed_back_) return std::exchange(pushed_back_, std::nullopt);
     std::string line;
     while (std::getline(in_, line)) {
       ++line_no_;
@@ -40,20 +88,30 @@ class SessionReader::StreamCursor {
         continue;
       }
       const TimestampNs t = timestamp_of(*s);
-      if (have_last_ && t < last_t_) {
-        skip(SkippedRow{path_, line_no_, "timestamp decreases",
-                        std::to_string(t) + " after " + std::to_string(last_t_)});
-        continue;
-      }
-      have_last_ = true;
-      last_t_ = t;
-      if (auto* frame = std::get_if<CameraFrame>(&*s)) frame->sequence = frames_++;
-      return s;
+      return Row{std::move(*s), t, line_no_};
     }
     return std::nullopt;
   }
 
- private:
+  /// `next` is before pending_: is pending_ the wrong one? Decided by the last row
+  /// handed out; for the first row, by the row after `next` (read and pushed back).
+  template <typename SkipFn>
+  bool pending_is_spike(const Row& next, SkipFn&& skip) {
+    if (have_last_) return next.t >= last_t_;
+    pushed_back_ = next_row(skip);
+    return !pushed_back_ || pushed_back_->t < pending_->t;
+  }
+
+  /// Hands out pending_ (the caller replaces it).
+  std::optional<Sample> emit() {
+    Sample s = std::move(pending_->sample);
+    have_last_ = true;
+    last_t_ = pending_->t;
+    if (auto* frame = std::get_if<CameraFrame>(&s)) frame->sequence = frames_++;
+    if (auto* pps = std::get_if<PpsEdge>(&s)) pps->sequence = pps_++;
+    return s;
+  }
+
   std::optional<Sample> parse(std::string_view row, std::string& reason, std::string& detail) {
     if (id_ == StreamId::kGnss0) return parse_nmea(row, reason, detail);
     const auto fields = text::split(row, ',');
@@ -94,7 +152,7 @@ class SessionReader::StreamCursor {
       }
       case StreamId::kPps0:
         if (!count(1, 1)) return std::nullopt;
-        return PpsEdge{t, pps_++};
+        return PpsEdge{t, 0};  // sequence: set when handed out
       case StreamId::kCam0: {
         if (!count(2, 2)) return std::nullopt;
         if (fields[1].empty() || fields[1].find('/') != std::string_view::npos) {
@@ -162,8 +220,10 @@ class SessionReader::StreamCursor {
   fs::path path_;
   std::ifstream in_;
   std::size_t line_no_ = 0;
+  std::optional<Row> pending_;      // read, in order with the rows before it, not handed out
+  std::optional<Row> pushed_back_;  // read ahead to judge the first row, not yet looked at
   bool have_last_ = false;
-  TimestampNs last_t_ = 0;
+  TimestampNs last_t_ = 0;  // the last row handed out
   std::uint64_t frames_ = 0;
   std::uint64_t pps_ = 0;
 };

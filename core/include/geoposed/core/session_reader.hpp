@@ -20,7 +20,8 @@ namespace geoposed {
 struct SkippedRow {
   std::filesystem::path file;
   std::size_t line = 0;
-  std::string reason;  ///< a short category, e.g. "timestamp decreases" (counted by it)
+  std::string reason;  ///< a short category, e.g. "timestamp decreases" or "timestamp
+                       ///< outlier" (counted by it)
   std::string detail;  ///< the specifics, e.g. which field and what it held
 };
 
@@ -36,9 +37,11 @@ struct StreamStats {
 };
 
 /// Reads a session's streams lazily and merges them by timestamp (ties broken in
-/// kAllStreams order, then file order), so memory does not grow with session length.
-/// Rows that are malformed or whose timestamp decreases are skipped and recorded; the
-/// reader never aborts for them. Images are not decoded (see load_image).
+/// kAllStreams order, then file order), so memory does not grow with session length:
+/// per stream, the head row and one row of lookahead are held. Rows that are malformed,
+/// whose timestamp decreases, or whose timestamp is an outlier (a single row far beyond
+/// the rows around it) are skipped and recorded; the reader never aborts for them.
+/// Images are not decoded (see load_image).
 class SessionReader {
  public:
   struct Options {
