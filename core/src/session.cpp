@@ -2,9 +2,11 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "geoposed/core/error.hpp"
 
@@ -52,13 +54,20 @@ struct YamlFile {
     return n;
   }
 
+  /// `n` as a T; a floating-point value must be finite (YAML's .nan / .inf are not).
   template <typename T>
   T as(const YAML::Node& n, const std::string& where) const {
+    T value{};
     try {
-      return n.as<T>();
+      value = n.as<T>();
     } catch (const YAML::Exception&) {
       fail(n, "key '" + where + "' has the wrong type");
     }
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(value))
+        fail(n, "key '" + where + "' must be a finite number, got '" + n.Scalar() + "'");
+    }
+    return value;
   }
 
   std::vector<double> numbers(const YAML::Node& n, const std::string& where,
@@ -197,18 +206,22 @@ ImuNoiseModel read_imu(const YamlFile& f, const YAML::Node& imu, const std::stri
   return m;
 }
 
+/// The stream folders present, in SESSION/ first, then in SESSION/mav0/. A stream folder
+/// must hold its data file, readable: a folder without one is an error (the stream
+/// would otherwise be missing without a word).
 void find_streams(SessionLayout& layout) {
   for (StreamId id : kAllStreams) {
     for (const fs::path& base : {layout.root, layout.root / "mav0"}) {
       const fs::path dir = base / folder_name(id);
-      if (fs::is_regular_file(dir / data_file_name(id))) {
-        layout.stream_dirs[static_cast<int>(id)] = dir;
-        layout.streams.push_back(id);
-        break;
-      }
-      if (fs::is_directory(dir))
-        layout.notes.push_back(dir.string() + ": folder without " + data_file_name(id) +
-                               ", stream ignored");
+      if (!fs::is_directory(dir)) continue;
+      const fs::path file = dir / data_file_name(id);
+      if (!fs::is_regular_file(file))
+        throw InputError(file, std::string("missing: the stream folder ") + folder_name(id) +
+                                   "/ exists without its data file");
+      if (!std::ifstream(file)) throw InputError(file, "cannot be read");
+      layout.stream_dirs[static_cast<int>(id)] = dir;
+      layout.streams.push_back(id);
+      break;
     }
   }
 }

@@ -1,6 +1,10 @@
 #include "geoposed/core/session_reader.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <fstream>
 
 #include "euroc_fixture.hpp"
 #include "geoposed/core/error.hpp"
@@ -198,6 +202,232 @@ TEST(SessionReader, MemoryDoesNotHoldTheSession) {
   ASSERT_TRUE(reader.next());
   ASSERT_TRUE(reader.next());
   EXPECT_FALSE(reader.next());
+}
+
+// ------------------------------------------------------------ timestamp outliers
+
+constexpr TimestampNs kT0 = 1'403'636'579'758'555'392;  // a real host clock (~1.4e18)
+constexpr TimestampNs kDt = 5'000'000;                  // 200 Hz
+
+/// An imu0/data.csv of `rows` rows at 200 Hz from kT0, with row `k` (0-based) replaced by
+/// one at time `t_k`.
+std::string imu_csv(int rows, int k, TimestampNs t_k) {
+  std::string csv = "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n";
+  for (int i = 0; i < rows; ++i)
+    csv += std::to_string(i == k ? t_k : kT0 + i * kDt) + ",0,0,0,0,0,9.81\n";
+  return csv;
+}
+
+struct ReadStream {
+  std::vector<TimestampNs> times;
+  StreamStats stats;
+  std::vector<SkippedRow> skipped;
+};
+
+/// Reads a session of one stream, `id`.
+ReadStream read_stream(const std::filesystem::path& dir, StreamId id) {
+  SessionReader reader(open_session(dir));
+  ReadStream r;
+  while (auto s = reader.next()) r.times.push_back(timestamp_of(*s));
+  r.stats = reader.stats(id);
+  r.skipped = reader.skipped_rows();
+  return r;
+}
+
+TEST(SessionReader, ATimestampOutlierSkipsExactlyThatRow) {
+  // One row far in the future (9e18, and a realistic +1e15 ns glitch) among 21,000: only
+  // that row is skipped, as an outlier; every later row is read.
+  for (const TimestampNs spike :
+       {TimestampNs{9'000'000'000'000'000'000}, kT0 + 5000 * kDt + 1'000'000'000'000'000}) {
+    TempDir dir;
+    write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+    write_file(dir / "imu0/data.csv", imu_csv(21'000, 5000, spike));
+    const ReadStream r = read_stream(dir.path(), StreamId::kImu0);
+    EXPECT_EQ(r.stats.samples, 20'999u) << spike;
+    EXPECT_EQ(r.stats.skipped, 1u) << spike;
+    EXPECT_EQ(r.stats.skipped_by_reason.count("timestamp decreases"), 0u) << spike;
+    EXPECT_EQ(r.stats.skipped_by_reason.at("timestamp outlier"), 1u) << spike;
+    ASSERT_EQ(r.skipped.size(), 1u);
+    EXPECT_EQ(r.skipped[0].line, 5002u);  // header + 0-based row 5000
+    EXPECT_EQ(r.stats.last_ns, kT0 + 20'999 * kDt);
+    EXPECT_TRUE(std::is_sorted(r.times.begin(), r.times.end()));
+  }
+}
+
+TEST(SessionReader, AFirstRowOutlierIsSkippedAndABackwardRowAfterItIsNot) {
+  {  // the first row far ahead of all the others: it is the outlier
+    TempDir dir;
+    write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+    write_file(dir / "imu0/data.csv", imu_csv(100, 0, 9'000'000'000'000'000'000));
+    const ReadStream r = read_stream(dir.path(), StreamId::kImu0);
+    EXPECT_EQ(r.stats.samples, 99u);
+    EXPECT_EQ(r.stats.skipped_by_reason.at("timestamp outlier"), 1u);
+    ASSERT_EQ(r.skipped.size(), 1u);
+    EXPECT_EQ(r.skipped[0].line, 2u);
+    EXPECT_EQ(r.stats.first_ns, kT0 + kDt);
+  }
+  {  // the second row far back (a stray "100"): the first row is right, the second not
+    TempDir dir;
+    write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+    write_file(dir / "imu0/data.csv", imu_csv(100, 1, 100));
+    const ReadStream r = read_stream(dir.path(), StreamId::kImu0);
+    EXPECT_EQ(r.stats.samples, 99u);
+    EXPECT_EQ(r.stats.skipped_by_reason.at("timestamp decreases"), 1u);
+    ASSERT_EQ(r.skipped.size(), 1u);
+    EXPECT_EQ(r.skipped[0].line, 3u);
+    EXPECT_EQ(r.stats.first_ns, kT0);
+  }
+}
+
+TEST(SessionReader, AClockThatStepsBackSkipsTheRowsBehindAsDecreasing) {
+  // Rows after a step back stay skipped until the stream is past the last good row.
+  TempDir dir;
+  write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+  write_file(dir / "imu0/data.csv",
+             "#t\n100,0,0,0,0,0,9.8\n200,0,0,0,0,0,9.8\n300,0,0,0,0,0,9.8\n"
+             "10,0,0,0,0,0,9.8\n20,0,0,0,0,0,9.8\n30,0,0,0,0,0,9.8\n400,0,0,0,0,0,9.8\n");
+  const ReadStream r = read_stream(dir.path(), StreamId::kImu0);
+  EXPECT_EQ(r.times, (std::vector<TimestampNs>{100, 200, 300, 400}));
+  EXPECT_EQ(r.stats.skipped_by_reason.at("timestamp decreases"), 3u);
+  EXPECT_EQ(r.stats.skipped_by_reason.count("timestamp outlier"), 0u);
+}
+
+TEST(SessionReader, NmeaLinesWithGarbageDigitPrefixes) {
+  // Serial noise that happens to start with digits: each such line costs itself only.
+  const std::string gga = "$GNGGA,123519.00,4704.2420,N,01526.3700,E,1,12,0.9,353.8,M,47.6,M,,*5B";
+  std::string nmea;
+  for (int i = 0; i < 50; ++i) {
+    nmea += std::to_string(kT0 + i * TimestampNs{100'000'000}) + " " + gga + "\n";
+    if (i == 10) nmea += "12345 \x13\x37garbage\n";             // far back
+    if (i == 20) nmea += "9000000000000000000 $GNG*garbage\n";  // far ahead
+    if (i == 30) nmea += "99999999999999999999999 $GNGGA,1\n";  // no int64
+    if (i == 40) nmea += "1403636580001000000$GNGGA,12\n";      // no space
+    if (i == 45)                                                // +1e15 ns ahead
+      nmea +=
+          std::to_string(kT0 + 45 * TimestampNs{100'000'000} + 1'000'000'000'000'000) + " $GN,x\n";
+  }
+  TempDir dir;
+  write_file(dir / "session.yaml", minimal_yaml("gnss0:\n  p_imu_antenna: [0, 0, 0.05]\n"));
+  write_file(dir / "gnss0/nmea.txt", nmea);
+  const ReadStream r = read_stream(dir.path(), StreamId::kGnss0);
+  EXPECT_EQ(r.stats.samples, 50u);
+  EXPECT_EQ(r.stats.skipped, 5u);
+  EXPECT_EQ(r.stats.skipped_by_reason.at("timestamp decreases"), 1u);
+  EXPECT_EQ(r.stats.skipped_by_reason.at("timestamp outlier"), 2u);
+  EXPECT_EQ(r.stats.skipped_by_reason.at("bad timestamp"), 2u);
+  EXPECT_EQ(r.stats.last_ns, kT0 + 49 * TimestampNs{100'000'000});
+  EXPECT_TRUE(std::is_sorted(r.times.begin(), r.times.end()));
+}
+
+TEST(SessionReader, NonFiniteYamlNumbersAreErrorsNamingFileLineAndKey) {
+  for (const char* bad : {".nan", ".inf", "-.inf", ".NaN"}) {
+    TempDir dir;
+    write_file(dir / "session.yaml", minimal_yaml(std::string("origin:\n  latitude_deg: ") + bad +
+                                                  "\n  longitude_deg: 15.4\n  height_m: 353.8\n"));
+    try {
+      open_session(dir.path());
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), dir / "session.yaml");
+      EXPECT_EQ(e.line(), 4u) << e.what();
+      EXPECT_NE(std::string(e.what()).find("origin.latitude_deg"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("finite"), std::string::npos) << e.what();
+    }
+  }
+  // In a list (T_cam_imu, intrinsics, ...), and in an IMU density, through the same helper.
+  TempDir dir;
+  write_file(dir / "imu0/data.csv", "#t\n1,0,0,0,0,0,9.81\n");
+  write_file(dir / "session.yaml",
+             minimal_yaml("gnss0:\n  p_imu_antenna: [0, .nan, 0.05]\n" + std::string(kImuBlock)));
+  EXPECT_THROW(open_session(dir.path()), InputError);
+  write_file(dir / "session.yaml",
+             minimal_yaml("imu0:\n  update_rate: 200.0\n  gyroscope_noise_density: .inf\n"
+                          "  gyroscope_random_walk: 2.0e-5\n  accelerometer_noise_density: 2e-3\n"
+                          "  accelerometer_random_walk: 3.0e-4\n"));
+  try {
+    open_session(dir.path());
+    ADD_FAILURE() << "gyroscope_noise_density: .inf accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 5u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("imu0.gyroscope_noise_density"), std::string::npos);
+  }
+}
+
+TEST(SessionReader, NonFiniteEurocSensorYamlNumberIsAnError) {
+  TempDir dir;
+  testing::write_euroc_fixture(dir.path());
+  const auto yaml = dir / "mav0" / "imu0" / "sensor.yaml";
+  std::string text = testing::read_file(yaml);
+  const std::string key = "gyroscope_noise_density: ";
+  const auto at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at + key.size(), text.find('\n', at) - at - key.size(), ".nan");
+  write_file(yaml, text);
+  try {
+    open_session(dir.path());
+    ADD_FAILURE() << "a .nan in sensor.yaml accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), yaml);
+    EXPECT_GT(e.line(), 0u);
+    EXPECT_NE(std::string(e.what()).find("gyroscope_noise_density"), std::string::npos);
+  }
+}
+
+TEST(SessionReader, AStreamFolderWithoutAReadableDataFileIsAnError) {
+  {  // imu0/ without data.csv
+    TempDir dir;
+    write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+    std::filesystem::create_directories(dir / "imu0");
+    try {
+      open_session(dir.path());
+      ADD_FAILURE() << "imu0/ without data.csv accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), dir / "imu0" / "data.csv") << e.what();
+      EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
+    }
+  }
+  {  // data.csv that is not a file
+    TempDir dir;
+    write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+    std::filesystem::create_directories(dir / "imu0" / "data.csv");
+    EXPECT_THROW(open_session(dir.path()), InputError);
+  }
+  {  // data.csv a dangling symbolic link
+    TempDir dir;
+    write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+    std::filesystem::create_directories(dir / "imu0");
+    std::filesystem::create_symlink(dir / "gone.csv", dir / "imu0" / "data.csv");
+    try {
+      open_session(dir.path());
+      ADD_FAILURE() << "a dangling data.csv link accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), dir / "imu0" / "data.csv") << e.what();
+    }
+  }
+  if (::geteuid() != 0) {  // data.csv that cannot be read (root reads it anyway)
+    TempDir dir;
+    write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+    write_file(dir / "imu0/data.csv", "#t\n1,0,0,0,0,0,9.81\n");
+    std::filesystem::permissions(dir / "imu0/data.csv", std::filesystem::perms::none);
+    try {
+      open_session(dir.path());
+      ADD_FAILURE() << "unreadable data.csv accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), dir / "imu0" / "data.csv") << e.what();
+    }
+    std::filesystem::permissions(dir / "imu0/data.csv", std::filesystem::perms::owner_all);
+  }
+  {  // under mav0/ too
+    TempDir dir;
+    testing::write_euroc_fixture(dir.path());
+    std::filesystem::remove(dir / "mav0" / "cam0" / "data.csv");
+    try {
+      open_session(dir.path());
+      ADD_FAILURE() << "mav0/cam0/ without data.csv accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), dir / "mav0" / "cam0" / "data.csv") << e.what();
+    }
+  }
 }
 
 }  // namespace

@@ -41,7 +41,7 @@ struct SessionLayout {
   /// root/mav0/<name>. Indexed by StreamId; empty for absent streams.
   std::array<std::filesystem::path, std::size(kAllStreams)> stream_dirs;
   SessionMetadata metadata;
-  std::vector<std::string> notes;  ///< non-fatal remarks (unknown keys, ignored folders)
+  std::vector<std::string> notes;  ///< non-fatal remarks (unknown keys)
 
   bool has(StreamId id) const { return !stream_dirs[static_cast<int>(id)].empty(); }
   const std::filesystem::path& stream_dir(StreamId id) const {
