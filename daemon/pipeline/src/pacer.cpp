@@ -1,5 +1,6 @@
 #include "geoposed/pipeline/pacer.hpp"
 
+#include <algorithm>
 #include <ctime>
 #include <limits>
 #include <string>
@@ -15,22 +16,39 @@ void sleep_until_monotonic(TimestampNs t) {
 }
 }  // namespace
 
-Pacer::Pacer(double speed) : Pacer(speed, monotonic_now, sleep_until_monotonic) {}
+Pacer::Pacer(double speed, StopFn stop)
+    : Pacer(speed, monotonic_now, sleep_until_monotonic, std::move(stop)) {}
 
-Pacer::Pacer(double speed, NowFn now, SleepUntilFn sleep_until)
-    : speed_(speed), now_(std::move(now)), sleep_until_(std::move(sleep_until)) {}
+Pacer::Pacer(double speed, NowFn now, SleepUntilFn sleep_until, StopFn stop, DurationNs max_gap)
+    : speed_(speed),
+      now_(std::move(now)),
+      sleep_until_(std::move(sleep_until)),
+      stop_(std::move(stop)),
+      max_gap_(max_gap) {}
 
-void Pacer::wait_for(TimestampNs t_ns) {
-  if (unpaced()) return;
-  if (!started_) {
-    started_ = true;
-    session_start_ = t_ns;
-    wall_start_ = now_();
-    return;
+bool Pacer::wait_for(TimestampNs t_ns) {
+  const bool first = !started_;
+  const bool gap = started_ && t_ns - last_t_ > max_gap_;
+  if (gap) {
+    ++gaps_skipped_;
+    gap_from_ = last_t_;
+    gap_to_ = t_ns;
   }
-  const double offset = static_cast<double>(t_ns - session_start_) / speed_;
-  const TimestampNs due = wall_start_ + static_cast<TimestampNs>(offset);
-  if (now_() < due) sleep_until_(due);
+  started_ = true;
+  last_t_ = t_ns;
+  if (unpaced()) return true;
+  if (first || gap) {  // (re-)anchor: this sample is released now
+    session_anchor_ = t_ns;
+    wall_anchor_ = now_();
+    return true;
+  }
+  const double offset = static_cast<double>(t_ns - session_anchor_) / speed_;
+  const TimestampNs due = wall_anchor_ + static_cast<TimestampNs>(offset);
+  for (TimestampNs now = now_(); now < due; now = now_()) {
+    if (stop_ && stop_()) return false;
+    sleep_until_(std::min(due, now + kSleepSlice));
+  }
+  return true;
 }
 
 bool parse_speed(const std::string& text, double& speed) {
