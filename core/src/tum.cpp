@@ -15,12 +15,16 @@ std::string format_tum_line(const StampedPose& s) {
                      s.pose.p.x(), s.pose.p.y(), s.pose.p.z(), q.x(), q.y(), q.z(), q.w());
 }
 
+void write_tum_header(std::ostream& out, const std::string& header_comment) {
+  if (!header_comment.empty()) out << "# " << header_comment << '\n';
+  out << "# timestamp tx ty tz qx qy qz qw\n";
+}
+
 void write_tum(const std::filesystem::path& file, const std::vector<StampedPose>& poses,
                const std::string& header_comment) {
   std::ofstream out(file, std::ios::binary);
   if (!out) throw InputError(file, "cannot write");
-  if (!header_comment.empty()) out << "# " << header_comment << '\n';
-  out << "# timestamp tx ty tz qx qy qz qw\n";
+  write_tum_header(out, header_comment);
   for (const StampedPose& p : poses) out << format_tum_line(p) << '\n';
   if (!out) throw InputError(file, "write failed");
 }

@@ -12,11 +12,6 @@
 namespace geoposed::fusion {
 namespace {
 
-std::size_t history_capacity(const EstimatorConfig& c) {
-  const double n = c.history_s * std::max(c.imu_rate_hz, 1.0) * 1.25 + 16.0;
-  return static_cast<std::size_t>(std::max(64.0, std::ceil(n)));
-}
-
 /// `d` with the configured gravity and its limits never below 3 sigma of the per-sample
 /// sensor noise, so a noisy IMU at rest still counts as at rest.
 StationaryDetectorConfig with_noise_floor(StationaryDetectorConfig d, const EstimatorConfig& c) {
@@ -40,6 +35,11 @@ InitializerConfig initializer_config(const EstimatorConfig& c) {
 }
 
 }  // namespace
+
+std::size_t Estimator::history_capacity(const EstimatorConfig& c) {
+  const double n = c.history_s * std::max(c.imu_rate_hz, 1.0) * 1.25 + 16.0;
+  return static_cast<std::size_t>(std::max(64.0, std::ceil(n)));
+}
 
 Estimator::Estimator(const EstimatorConfig& config)
     : config_(config),

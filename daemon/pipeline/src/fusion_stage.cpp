@@ -25,6 +25,17 @@ const char* to_string(OriginSource source) {
   return "";
 }
 
+DurationNs output_reorder_window_ns(const FusionStageConfig& config) {
+  // The estimator's configuration as start_estimator() builds it (the world frame does
+  // not change the history).
+  fusion::EstimatorConfig ec =
+      fusion::EstimatorConfig::from_calibration(config.calibration, EnuFrame(Geodetic{}));
+  if (config.tune) config.tune(ec);
+  const double span_s =
+      static_cast<double>(fusion::Estimator::history_capacity(ec)) / std::max(ec.imu_rate_hz, 1.0);
+  return from_seconds(2.0 * span_s + 1.0);
+}
+
 FusionStage::FusionStage(FusionStageConfig config, PoseSink& sink)
     : config_(std::move(config)), sink_(sink), nmea_(with_idle_completion(config_.nmea)) {
   if (config_.calibration.cam0) {

@@ -1,5 +1,8 @@
 #include "geoposed/pipeline/replay.hpp"
 
+#include <fmt/format.h>
+
+#include <atomic>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -20,12 +23,19 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+/// Session-clock gaps reported one by one (all are counted).
+constexpr std::uint64_t kGapsReported = 10;
+
 /// The reader side: next sample in session order, paced; ground truth is not read.
+/// A pacing wait ends early when `stop` returns true; session-clock gaps are not
+/// waited out (Pacer), the first kGapsReported are reported to `warn`.
 class ReplaySource {
  public:
-  ReplaySource(SessionLayout layout, double speed)
+  ReplaySource(SessionLayout layout, double speed, Pacer::StopFn stop,
+               std::function<void(const std::string&)> warn)
       : reader_(std::move(layout), SessionReader::Options{.include_ground_truth = false}),
-        pacer_(speed > 0 ? speed : std::numeric_limits<double>::infinity()) {}
+        pacer_(speed > 0 ? speed : std::numeric_limits<double>::infinity(), std::move(stop)),
+        warn_(std::move(warn)) {}
 
   std::optional<Sample> next() {
     const auto t0 = Clock::now();
@@ -35,17 +45,32 @@ class ReplaySource {
       const TimestampNs t = timestamp_of(*s);
       if (!first_) first_ = t;
       last_ = t;
-      pacer_.wait_for(t);
+      const std::uint64_t gaps = pacer_.gaps_skipped();
+      pacer_.wait_for(t);  // cut short by a stop: the sample is still handed on
+      if (pacer_.gaps_skipped() != gaps) report_gap();
     }
     return s;
   }
   double busy_s() const { return busy_s_; }
   double duration_s() const { return first_ ? to_seconds(last_ - *first_) : 0.0; }
+  std::uint64_t pacing_gaps_skipped() const { return pacer_.gaps_skipped(); }
   const SessionReader& reader() const { return reader_; }
 
  private:
+  void report_gap() const {
+    const std::uint64_t n = pacer_.gaps_skipped();
+    if (!warn_ || n > kGapsReported) return;
+    warn_(
+        fmt::format("session clock jumps by {:.3f} s (from {} to {} ns): not waited out "
+                    "when pacing (longer than {} s){}",
+                    to_seconds(pacer_.last_gap_to_ns() - pacer_.last_gap_from_ns()),
+                    pacer_.last_gap_from_ns(), pacer_.last_gap_to_ns(), to_seconds(kMaxPacedGap),
+                    n == kGapsReported ? "; further jumps are counted, not reported" : ""));
+  }
+
   SessionReader reader_;
   Pacer pacer_;
+  std::function<void(const std::string&)> warn_;
   double busy_s_ = 0;
   std::optional<TimestampNs> first_;
   TimestampNs last_ = 0;
@@ -82,10 +107,11 @@ nlohmann::ordered_json counters_json(const fusion::EstimatorCounters& c) {
 ReplayResult run_replay(const ReplayOptions& options) {
   const auto wall_start = Clock::now();
   SessionLayout layout = open_session(options.session);
+  if (options.warn)
+    for (const std::string& note : layout.notes) options.warn(note);
 
   FusionStageConfig config;
-  config.calibration =
-      merge_calibration(layout.metadata.calibration, options.config_calibration);
+  config.calibration = merge_calibration(layout.metadata.calibration, options.config_calibration);
   config.origin = layout.metadata.origin;
   if (!config.origin && options.config_origin) {
     config.origin = options.config_origin;
@@ -95,13 +121,22 @@ ReplayResult run_replay(const ReplayOptions& options) {
   config.pose_at_imu = options.pose_at_imu;
   config.pose_rate_hz = options.pose_rate_hz;
 
-  ReplayOutputs outputs;
+  // The result files are written as the replay goes (opened now: a bad --out fails
+  // before any work is done).
+  std::optional<ReplayOutputs> outputs;
+  if (options.out) outputs.emplace(*options.out, output_reorder_window_ns(config));
   // The publishers first (latency), the result files (order does not matter to them) last.
   std::vector<PoseSink*> sinks(options.extra_sinks.begin(), options.extra_sinks.end());
-  sinks.push_back(&outputs);
+  if (outputs) sinks.push_back(&*outputs);
   FanoutSink fanout(sinks);
   FusionStage stage(config, fanout);
-  ReplaySource source(layout, options.speed);
+  // Reading stops on options.stop, or when the fusion side failed (a pacing wait must
+  // not hold up the error).
+  std::atomic<bool> fusion_failed{false};
+  const auto stopping = [&] {
+    return (options.stop && options.stop->load()) || fusion_failed.load();
+  };
+  ReplaySource source(layout, options.speed, stopping, options.warn);
   double fusion_busy_s = 0;
 
   const auto fuse = [&](const Sample& s) {
@@ -111,7 +146,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
   };
 
   const auto next = [&]() -> std::optional<Sample> {
-    if (options.stop && options.stop->load()) return std::nullopt;
+    if (stopping()) return std::nullopt;
     std::optional<Sample> s = source.next();
     if (s && options.on_enqueue) options.on_enqueue(*s);
     return s;
@@ -134,6 +169,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
     try {
       while (auto s = queue.pop()) fuse(*s);
     } catch (...) {
+      fusion_failed.store(true);
       queue.close();
       reader.join();
       throw;
@@ -154,12 +190,19 @@ ReplayResult run_replay(const ReplayOptions& options) {
   result.origin_source = stage.origin_source();
   result.session_duration_s = source.duration_s();
 
-  double write_s = 0;
-  if (options.out) {
+  double write_s = 0;  // what is left at the end (the rows are written during fusion)
+  if (outputs) {
     const auto t0 = Clock::now();
-    outputs.write(*options.out);
+    outputs->finish();
     write_s = seconds_since(t0);
+    result.output_rows_late = outputs->late_rows();
+    if (result.output_rows_late > 0 && options.warn)
+      options.warn(
+          fmt::format("{} result rows came later than the {:.1f} s reorder window and "
+                      "were written out of time order",
+                      result.output_rows_late, to_seconds(output_reorder_window_ns(config))));
   }
+  result.pacing_gaps_skipped = source.pacing_gaps_skipped();
   result.timings = {{"read", source.busy_s()}, {"fusion", fusion_busy_s}, {"write", write_s}};
   result.wall_time_s = seconds_since(wall_start);
 
@@ -192,6 +235,8 @@ ReplayResult run_replay(const ReplayOptions& options) {
   j["gnss_fixes"] = result.stats.gnss_fixes_with_position;
   j["gnss_epochs"] = result.stats.gnss_fixes;
   j["filter_poses"] = result.stats.filter_poses;
+  j["pacing_gaps_skipped"] = result.pacing_gaps_skipped;
+  if (outputs) j["result_rows_late"] = result.output_rows_late;
   j["nmea_rejected"] = stage.nmea().parser_stats().summary();
   if (const fusion::Estimator* e = stage.estimator()) {
     j["filter_initialised"] = e->initialised();

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <fstream>
 
 #include "geoposed/core/error.hpp"
 #include "geoposed/core/tum.hpp"
@@ -11,69 +10,101 @@
 namespace geoposed::pipeline {
 namespace fs = std::filesystem;
 
-void ReplayOutputs::on_filter_pose(const PoseEstimate& body, const fusion::FilterState& state) {
-  filter_.push_back({StampedPose{body.t_ns, Pose{body.q_WX, body.p_WX}}, state});
+void ReplayOutputs::File::open(const fs::path& p) {
+  path = p;
+  out.open(p, std::ios::binary);
+  if (!out) throw InputError(p, "cannot write");
 }
 
-void ReplayOutputs::on_camera_pose(const CameraFrame& frame, const PoseEstimate& camera) {
-  (void)frame;
-  camera_.push_back(StampedPose{camera.t_ns, Pose{camera.q_WX, camera.p_WX}});
-}
-
-void ReplayOutputs::on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W) {
-  if (p_W) gnss_.push_back(StampedPose{fix.t_ns, Pose{Eigen::Quaterniond::Identity(), *p_W}});
+void ReplayOutputs::File::check() {
+  if (!out) throw InputError(path, "write failed");
 }
 
 namespace {
-template <typename Row, typename TimeOf>
-std::vector<Row> sorted(std::vector<Row> rows, TimeOf time_of) {
-  std::stable_sort(rows.begin(), rows.end(),
-                   [&](const Row& a, const Row& b) { return time_of(a) < time_of(b); });
-  return rows;
+void write_tum_row(std::ofstream& out, TimestampNs t, const Pose& pose) {
+  out << format_tum_line(StampedPose{t, pose}) << '\n';
 }
 }  // namespace
 
-void ReplayOutputs::write(const fs::path& dir) const {
+ReplayOutputs::ReplayOutputs(const fs::path& dir, DurationNs reorder_window)
+    : filter_(reorder_window,
+              [this](TimestampNs t, const FilterRow& r) { write_filter_row(t, r); }),
+      camera_(reorder_window,
+              [this](TimestampNs t, const Pose& p) { write_tum_row(camera_tum_.out, t, p); }),
+      gnss_(reorder_window,
+            [this](TimestampNs t, const Pose& p) { write_tum_row(gnss_tum_.out, t, p); }) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir, "cannot create output directory: " + ec.message());
 
-  const auto filter = sorted(std::vector<FilterRow>(filter_.begin(), filter_.end()),
-                             [](const FilterRow& r) { return r.pose.t_ns; });
-  std::vector<StampedPose> filter_poses;
-  filter_poses.reserve(filter.size());
-  for (const FilterRow& r : filter) filter_poses.push_back(r.pose);
-  write_tum(dir / "filter.tum", filter_poses, "geoposed filter: T_W_B (W = ENU at the origin)");
-
+  filter_tum_.open(dir / "filter.tum");
+  write_tum_header(filter_tum_.out, "geoposed filter: T_W_B (W = ENU at the origin)");
   // filter_cov.csv: docs/conventions.md, "Error-state conventions".
-  std::ofstream cov(dir / "filter_cov.csv", std::ios::binary);
-  cov << "#timestamp [ns],upper triangle of the 15x15 error-state covariance, row-major, "
-         "order [dp, dtheta, dv, db_g, db_a]\n";
-  std::string line;
-  for (const FilterRow& r : filter) {
-    line = std::to_string(r.pose.t_ns);
-    for (int i = 0; i < fusion::kErrorDim; ++i)
-      for (int j = i; j < fusion::kErrorDim; ++j)
-        fmt::format_to(std::back_inserter(line), ",{}", r.state.P(i, j));
-    cov << line << '\n';
-  }
-  if (!cov) throw InputError(dir / "filter_cov.csv", "write failed");
-
+  filter_cov_.open(dir / "filter_cov.csv");
+  filter_cov_.out << "#timestamp [ns],upper triangle of the 15x15 error-state covariance, "
+                     "row-major, order [dp, dtheta, dv, db_g, db_a]\n";
   // filter_state.csv: the rest of the nominal state, for the 15-dof NEES (docs/bench.md).
-  std::ofstream state(dir / "filter_state.csv", std::ios::binary);
-  state << "#timestamp [ns],v_WB_x,v_WB_y,v_WB_z,b_g_x,b_g_y,b_g_z,b_a_x,b_a_y,b_a_z\n";
-  for (const FilterRow& r : filter) {
-    const auto& x = r.state.x;
-    state << fmt::format("{},{},{},{},{},{},{},{},{},{}\n", r.pose.t_ns, x.v_WB.x(), x.v_WB.y(),
-                         x.v_WB.z(), x.b_g.x(), x.b_g.y(), x.b_g.z(), x.b_a.x(), x.b_a.y(),
-                         x.b_a.z());
-  }
-  if (!state) throw InputError(dir / "filter_state.csv", "write failed");
+  filter_state_.open(dir / "filter_state.csv");
+  filter_state_.out << "#timestamp [ns],v_WB_x,v_WB_y,v_WB_z,b_g_x,b_g_y,b_g_z,b_a_x,b_a_y,b_a_z\n";
+  camera_tum_.open(dir / "camera.tum");
+  write_tum_header(camera_tum_.out,
+                   "geoposed camera: T_W_C (W = ENU at the origin), at t_cam + timeshift_cam_imu");
+  gnss_tum_.open(dir / "gnss.tum");
+  write_tum_header(gnss_tum_.out,
+                   "geoposed GNSS fixes: antenna position in W, identity orientation");
+}
 
-  write_tum(dir / "camera.tum", sorted(camera_, [](const StampedPose& p) { return p.t_ns; }),
-            "geoposed camera: T_W_C (W = ENU at the origin), at t_cam + timeshift_cam_imu");
-  write_tum(dir / "gnss.tum", sorted(gnss_, [](const StampedPose& p) { return p.t_ns; }),
-            "geoposed GNSS fixes: antenna position in W, identity orientation");
+void ReplayOutputs::on_filter_pose(const PoseEstimate& body, const fusion::FilterState& state) {
+  filter_.push(body.t_ns, FilterRow{Pose{body.q_WX, body.p_WX}, state});
+  ++filter_rows_;
+}
+
+void ReplayOutputs::on_camera_pose(const CameraFrame& frame, const PoseEstimate& camera) {
+  (void)frame;
+  camera_.push(camera.t_ns, Pose{camera.q_WX, camera.p_WX});
+  ++camera_rows_;
+  camera_tum_.check();
+}
+
+void ReplayOutputs::on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W) {
+  if (!p_W) return;
+  gnss_.push(fix.t_ns, Pose{Eigen::Quaterniond::Identity(), *p_W});
+  ++gnss_rows_;
+  gnss_tum_.check();
+}
+
+void ReplayOutputs::write_filter_row(TimestampNs t, const FilterRow& r) {
+  write_tum_row(filter_tum_.out, t, r.pose);
+  line_ = std::to_string(t);
+  for (int i = 0; i < fusion::kErrorDim; ++i)
+    for (int j = i; j < fusion::kErrorDim; ++j)
+      fmt::format_to(std::back_inserter(line_), ",{}", r.state.P(i, j));
+  filter_cov_.out << line_ << '\n';
+  const auto& x = r.state.x;
+  filter_state_.out << fmt::format("{},{},{},{},{},{},{},{},{},{}\n", t, x.v_WB.x(), x.v_WB.y(),
+                                   x.v_WB.z(), x.b_g.x(), x.b_g.y(), x.b_g.z(), x.b_a.x(),
+                                   x.b_a.y(), x.b_a.z());
+  filter_tum_.check();
+  filter_cov_.check();
+  filter_state_.check();
+}
+
+void ReplayOutputs::finish() {
+  filter_.flush();
+  camera_.flush();
+  gnss_.flush();
+  for (File* f : {&filter_tum_, &filter_cov_, &filter_state_, &camera_tum_, &gnss_tum_}) {
+    f->out.close();
+    f->check();
+  }
+}
+
+std::uint64_t ReplayOutputs::late_rows() const {
+  return filter_.late() + camera_.late() + gnss_.late();
+}
+
+std::size_t ReplayOutputs::max_held_rows() const {
+  return std::max({filter_.max_size(), camera_.max_size(), gnss_.max_size()});
 }
 
 }  // namespace geoposed::pipeline

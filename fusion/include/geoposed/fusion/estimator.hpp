@@ -89,6 +89,9 @@ class Estimator {
   const char* init_method() const { return init_method_; }
   /// The chi-square gate for `dof` at probability p (cached for dof 1..6).
   double gate(double probability, int dof) const;
+  /// IMU samples the history holds (history_s at imu_rate_hz, with a margin): state_at()
+  /// and late measurements reach this many samples back from the newest.
+  static std::size_t history_capacity(const EstimatorConfig& config);
 
  private:
   struct MagMeas {

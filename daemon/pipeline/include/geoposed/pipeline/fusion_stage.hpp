@@ -66,6 +66,14 @@ struct FusionStageConfig {
   double pose_rate_hz = 0;
 };
 
+/// How late an output can reach the sink: every row of one kind (filter poses, camera
+/// poses, GNSS fixes) comes at most this much before the newest row of that kind given
+/// so far. Filter poses at GNSS fixes are computed from the estimator's history, so the
+/// bound follows from its length: twice the time the history spans at the nominal IMU
+/// rate (an IMU up to half as fast as nominal still fits), plus 1 s for the NMEA epoch
+/// completion and state_at's extrapolation of camera poses. For ReplayOutputs.
+DurationNs output_reorder_window_ns(const FusionStageConfig& config);
+
 /// What the stage did, for summary.json.
 struct FusionStageStats {
   std::uint64_t imu_samples = 0;
@@ -114,7 +122,7 @@ class FusionStage {
   DurationNs timeshift_cam_imu_ns_ = 0;
   DurationNs pose_period_ns_ = 0;      // from pose_rate_hz; 0: no grid
   TimestampNs next_grid_pose_ns_ = 0;  // the next grid time to report at
-  std::vector<GnssFix> fixes_;  // scratch
+  std::vector<GnssFix> fixes_;         // scratch
   FusionStageStats stats_;
 };
 

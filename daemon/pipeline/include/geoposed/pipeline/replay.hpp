@@ -6,8 +6,9 @@
 //
 // The queue applies back-pressure (push waits), so nothing is dropped, and the fusion
 // stage sees the reader's order exactly: outputs do not depend on --speed or on thread
-// timing. `sequential` runs both stages on the calling thread instead (same results;
-// used to check exactly that).
+// timing. The result files are written as the fusion stage produces rows (ReplayOutputs),
+// so memory does not grow with the session. `sequential` runs both stages on the
+// calling thread instead (same results; used to check exactly that).
 
 #include <atomic>
 #include <chrono>
@@ -42,7 +43,14 @@ struct ReplayOptions {
   std::function<void(const Sample&)> on_enqueue;
   /// When set and true, reading stops as at the end of the session (SIGTERM): what was
   /// read is processed and the result files are written.
+  /// A pacing wait (--speed) also ends early when it turns true.
   const std::atomic<bool>* stop = nullptr;
+  /// Warnings for the log: the session layout's notes (unknown keys, ...), jumps of the
+  /// session clock longer than kMaxPacedGap (a paced replay does not wait them out; the
+  /// first few are reported, all counted), result rows written out of order. Called on
+  /// one thread at a time: the calling thread before and after reading, the reader
+  /// thread while it reads.
+  std::function<void(const std::string&)> warn;
 };
 
 struct StageTiming {
@@ -57,6 +65,10 @@ struct ReplayResult {
   double session_duration_s = 0;
   double wall_time_s = 0;
   FusionStageStats stats;
+  /// Session-clock jumps longer than kMaxPacedGap (counted whatever the speed).
+  std::uint64_t pacing_gaps_skipped = 0;
+  /// Result rows that came later than ReplayOutputs' window (written out of time order).
+  std::uint64_t output_rows_late = 0;
   std::vector<StageTiming> timings;
   std::string summary_json;  ///< what summary.json holds
 };

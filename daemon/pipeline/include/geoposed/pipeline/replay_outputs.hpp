@@ -1,39 +1,64 @@
 #pragma once
 // ReplayOutputs: the PoseSink that writes a replay's result files (../shared/spec/cli.md):
 // filter.tum + filter_cov.csv + filter_state.csv, camera.tum, gnss.tum (keyframes.tum and
-// summary.json are written by the replay runner). Rows are kept until write(), then sorted by time
-// (stable: equal times keep their production order), so every file is time-ordered
-// even though GNSS fixes are produced late.
+// summary.json are written by the replay runner).
+//
+// The files are opened at the start and written as rows come, through one ReorderBuffer
+// per file: GNSS fix poses are produced late (up to the estimator's history), so each
+// row waits until it is `reorder_window` behind the newest row of its file. Every file is
+// time-ordered (equal times in production order), byte for byte what sorting all rows at
+// the end gives, while memory holds one window of rows, not the session.
 
-#include <deque>
 #include <filesystem>
-#include <vector>
+#include <fstream>
+#include <string>
 
 #include "geoposed/pipeline/fusion_stage.hpp"
+#include "geoposed/pipeline/reorder_buffer.hpp"
 
 namespace geoposed::pipeline {
 
 class ReplayOutputs : public PoseSink {
  public:
+  /// Creates `dir` if needed and opens the files below it. `reorder_window`: how late a
+  /// row may come (output_reorder_window_ns). Throws InputError on failure.
+  ReplayOutputs(const std::filesystem::path& dir, DurationNs reorder_window);
+
   void on_filter_pose(const PoseEstimate& body, const fusion::FilterState& state) override;
   void on_camera_pose(const CameraFrame& frame, const PoseEstimate& camera) override;
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W_antenna) override;
 
-  /// Writes the files below `dir` (created if needed). Throws InputError on failure.
-  void write(const std::filesystem::path& dir) const;
+  /// End of input: writes the rows still held and closes the files. Throws InputError
+  /// when a write failed.
+  void finish();
 
-  std::size_t filter_rows() const { return filter_.size(); }
-  std::size_t camera_rows() const { return camera_.size(); }
-  std::size_t gnss_rows() const { return gnss_.size(); }
+  std::size_t filter_rows() const { return filter_rows_; }
+  std::size_t camera_rows() const { return camera_rows_; }
+  std::size_t gnss_rows() const { return gnss_rows_; }
+  /// Rows that came later than the window (written out of time order), all files.
+  std::uint64_t late_rows() const;
+  /// The most rows held at once by any one file's buffer.
+  std::size_t max_held_rows() const;
 
  private:
   struct FilterRow {
-    StampedPose pose;
+    Pose pose;
     fusion::FilterState state;
   };
-  std::deque<FilterRow> filter_;  // a deque: growing never copies the rows (~2 KB each)
-  std::vector<StampedPose> camera_;
-  std::vector<StampedPose> gnss_;
+  /// One output file; `name` for messages.
+  struct File {
+    std::filesystem::path path;
+    std::ofstream out;
+    void open(const std::filesystem::path& p);
+    void check();  ///< throws InputError naming the file when a write failed
+  };
+  void write_filter_row(TimestampNs t, const FilterRow& row);
+
+  File filter_tum_, filter_cov_, filter_state_, camera_tum_, gnss_tum_;
+  ReorderBuffer<FilterRow> filter_;
+  ReorderBuffer<Pose> camera_, gnss_;
+  std::size_t filter_rows_ = 0, camera_rows_ = 0, gnss_rows_ = 0;
+  std::string line_;  // scratch
 };
 
 }  // namespace geoposed::pipeline
