@@ -3,10 +3,13 @@
 // handler. The signals are blocked in every thread (construct these objects before any
 // thread is started: threads inherit the mask) and read from a signalfd.
 //
-//   SignalFd    the main loop waits on it (run: SIGTERM/SIGINT stop, SIGHUP reload).
-//   StopSignals a watcher thread that sets a flag on the first SIGTERM/SIGINT (replay:
-//               the reader stops, the results are written); after it, the signals are
-//               unblocked in the watcher, so a second one kills the process as usual.
+//   SignalFd    the main loop waits on it (run: SIGTERM/SIGINT/SIGQUIT stop, SIGHUP
+//               reload, SIGUSR1/SIGUSR2 ignored with a log line).
+//   StopSignals a watcher thread that sets a flag on the first stop signal (replay:
+//               SIGTERM, SIGINT, SIGHUP, SIGQUIT; the reader stops, the results are
+//               written); after it, those are unblocked in the watcher, so a second one
+//               kills the process as usual. SIGUSR1/SIGUSR2 are ignored (reported to a
+//               callback), so that no stray signal kills a replay without its results.
 
 #include <poll.h>
 #include <pthread.h>
@@ -15,8 +18,10 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <functional>
 #include <initializer_list>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 namespace geoposed {
@@ -55,23 +60,48 @@ class SignalFd {
   int fd_ = -1;
 };
 
+/// "SIGTERM" etc. for the signals handled here; "signal N" for others.
+inline std::string signal_name(int sig) {
+  switch (sig) {
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGINT:
+      return "SIGINT";
+    case SIGHUP:
+      return "SIGHUP";
+    case SIGQUIT:
+      return "SIGQUIT";
+    case SIGUSR1:
+      return "SIGUSR1";
+    case SIGUSR2:
+      return "SIGUSR2";
+    default:
+      return "signal " + std::to_string(sig);
+  }
+}
+
 class StopSignals {
  public:
-  StopSignals() : fd_({SIGTERM, SIGINT}) {
+  /// `on_ignored` is called on the watcher thread with each SIGUSR1/SIGUSR2 (for a log
+  /// line); may be empty.
+  explicit StopSignals(std::function<void(int)> on_ignored = {})
+      : fd_({SIGTERM, SIGINT, SIGHUP, SIGQUIT, SIGUSR1, SIGUSR2}),
+        on_ignored_(std::move(on_ignored)) {
+    sigemptyset(&stop_set_);
+    for (int s : {SIGTERM, SIGINT, SIGHUP, SIGQUIT}) sigaddset(&stop_set_, s);
     watcher_ = std::thread([this] {
-      bool seen = false;
       while (!done_.load()) {
-        if (seen) {
-          ::poll(nullptr, 0, 50);
-          continue;
-        }
         const int sig = fd_.wait(50);
         if (sig == 0) continue;
+        if (sig == SIGUSR1 || sig == SIGUSR2) {
+          if (on_ignored_) on_ignored_(sig);
+          continue;
+        }
+        if (stop_.load()) continue;  // the first one counts (later ones kill, see below)
         signal_.store(sig);
         stop_.store(true);
-        seen = true;
-        // From now on this thread takes SIGTERM/SIGINT with their default action.
-        pthread_sigmask(SIG_UNBLOCK, &fd_.set(), nullptr);
+        // From now on this thread takes the stop signals with their default action.
+        pthread_sigmask(SIG_UNBLOCK, &stop_set_, nullptr);
       }
     });
   }
@@ -88,6 +118,8 @@ class StopSignals {
 
  private:
   SignalFd fd_;
+  sigset_t stop_set_{};
+  std::function<void(int)> on_ignored_;
   std::atomic<bool> stop_{false}, done_{false};
   std::atomic<int> signal_{0};
   std::thread watcher_;

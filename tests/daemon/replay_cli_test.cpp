@@ -1,14 +1,20 @@
 // `geoposed replay` as users and the bench call it: the real executable on a simulated
-// session; files written, determinism across runs, threads and speed.
+// session; files written, determinism across runs, threads and speed; signals and
+// hostile input (issue 16).
 
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <algorithm>
+#include <chrono>
+#include <functional>
 #include <map>
-#include <set>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
+#include <thread>
 
+#include "child.hpp"
 #include "geoposed/core/tum.hpp"
 #include "run.hpp"
 #include "temp_dir.hpp"
@@ -27,13 +33,43 @@ class ReplayCli : public ::testing::Test {
     const auto r = run({GEOPOSED_BINARY, "simulate", "--out", (*dir_ / "s").string(), "--scenario",
                         "smoke", "--seed", "3", "--duration", "12"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto h = run({GEOPOSED_BINARY, "simulate", "--out", (*dir_ / "h").string(), "--scenario",
+                        "smoke", "--seed", "3", "--duration", "12", "--no-camera"});
+    ASSERT_EQ(h.exit_code, 0) << h.err;
+    make_hostile(*dir_ / "h");
   }
   static void TearDownTestSuite() { delete dir_; }
   static std::string session() { return (*dir_ / "s").string(); }
+  /// The session without camera, with what issue 16's probe fed in: a pps0 row "100"
+  /// first (accepted: it is in order), an IMU row 1e15 ns ahead, NMEA noise that starts
+  /// with digits.
+  static std::string hostile_session() { return (*dir_ / "h").string(); }
+  static void make_hostile(const std::filesystem::path& dir) {
+    const auto edit = [](const std::filesystem::path& file,
+                         const std::function<void(std::vector<std::string>&)>& change) {
+      std::istringstream in(read_file(file));
+      std::vector<std::string> lines;
+      for (std::string l; std::getline(in, l);) lines.push_back(l);
+      change(lines);
+      std::string text;
+      for (const auto& l : lines) text += l + "\n";
+      testing::write_file(file, text);
+    };
+    edit(dir / "pps0" / "data.csv", [](auto& l) { l.insert(l.begin() + 1, "100"); });
+    edit(dir / "imu0" / "data.csv", [](auto& l) {
+      std::string& row = l[l.size() / 2];
+      const TimestampNs t = std::stoll(row.substr(0, row.find(',')));
+      row = std::to_string(t + 1'000'000'000'000'000) + row.substr(row.find(','));
+    });
+    edit(dir / "gnss0" / "nmea.txt", [](auto& l) {
+      l.insert(l.begin() + static_cast<long>(l.size() / 3), "12345 \x13garbage");
+      l.insert(l.begin() + static_cast<long>(l.size() / 2), "9000000000000000000 $GP*junk");
+    });
+  }
   /// `geoposed replay SESSION --out DIR --no-slam EXTRA...`; its exit status.
   static int replay_into(const testing::TempDir& out, std::vector<std::string> extra = {}) {
-    std::vector<std::string> argv = {GEOPOSED_BINARY, "replay",  session(),
-                                     "--out",         out.path().string(), "--no-slam"};
+    std::vector<std::string> argv = {GEOPOSED_BINARY,     "replay",   session(), "--out",
+                                     out.path().string(), "--no-slam"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return run(argv).exit_code;
   }
@@ -141,7 +177,8 @@ TEST_F(ReplayCli, PoseRateAddsAPoseAtTheFirstImuSampleOfEveryPeriod) {
   std::istringstream imu(read_file(std::filesystem::path(session()) / "imu0" / "data.csv"));
   std::vector<TimestampNs> imu_t;
   for (std::string line; std::getline(imu, line);)
-    if (!line.empty() && line[0] != '#') imu_t.push_back(std::stoll(line.substr(0, line.find(','))));
+    if (!line.empty() && line[0] != '#')
+      imu_t.push_back(std::stoll(line.substr(0, line.find(','))));
   constexpr TimestampNs kPeriod = 250'000'000;
   std::size_t periods = 0, missing = 0;
   for (TimestampNs k = (with.front().t_ns / kPeriod + 1) * kPeriod; k + kPeriod < imu_t.back();
@@ -203,6 +240,157 @@ TEST_F(ReplayCli, ServesPosesOnItsSocketThatEqualFilterTum) {
   }
   EXPECT_GE(matched, 1);
   EXPECT_FALSE(std::filesystem::exists(sock)) << "socket not removed at the end";
+}
+
+// ---------------------------------------------------------------- signals, hostile input
+
+/// Polls `done` until it holds or `timeout_ms` passed (a bound, not a fixed sleep).
+bool wait_until(const std::function<bool()>& done, int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
+/// The replay's result files, complete (summary.json is written last).
+void expect_results(const std::filesystem::path& out) {
+  for (const char* f : {"filter.tum", "filter_cov.csv", "filter_state.csv", "camera.tum",
+                        "gnss.tum", "keyframes.tum", "summary.json"})
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  if (std::filesystem::exists(out / "summary.json")) {
+    EXPECT_TRUE(json::accept(read_file(out / "summary.json"))) << "summary.json incomplete";
+  }
+}
+
+TEST_F(ReplayCli, AFarFutureTimestampDoesNotStallAPacedReplayAndSigtermStopsIt) {
+  // At --speed 1 the pps0 row "100" used to mean a sleep until the next sample (1000 s
+  // on the simulator's clock, 44 years on a real host's), through which SIGTERM did
+  // nothing. Now the jump is reported and not waited out, and SIGTERM ends the replay
+  // with its results.
+  testing::TempDir dir;
+  testing::Child replay({GEOPOSED_BINARY, "replay", hostile_session(), "--no-slam", "--speed", "1",
+                         "--out", (dir / "out").string()});
+  ASSERT_TRUE(
+      wait_until([&] { return replay.err().find("not waited out") != std::string::npos; }, 20000))
+      << replay.err();
+  EXPECT_EQ(replay.stop(SIGTERM, 10000), 0) << replay.err();
+  EXPECT_NE(replay.err().find("stopped by a signal (SIGTERM)"), std::string::npos) << replay.err();
+  expect_results(dir / "out");
+  const json s = json::parse(read_file(dir / "out" / "summary.json"));
+  EXPECT_GE(s["pacing_gaps_skipped"].get<int>(), 1);
+  EXPECT_LT(s["imu_samples"].get<int>(), 2000);  // stopped, not run to the end (2401)
+}
+
+TEST_F(ReplayCli, HostileRowsAreSkippedAsOutliersWithTheSameResultsAtAnySpeed) {
+  testing::TempDir a, b;
+  const auto r =
+      run({GEOPOSED_BINARY, "replay", hostile_session(), "--no-slam", "--out", a.path().string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", hostile_session(), "--no-slam", "--sequential",
+                 "--speed", "50", "--out", b.path().string()})
+                .exit_code,
+            0);
+  const json s = json::parse(read_file(a / "summary.json"));
+  // One IMU row lost to the spike, not the half of the file after it.
+  EXPECT_EQ(s["skipped_rows"]["imu0"]["timestamp outlier"], 1) << s.dump(2);
+  EXPECT_FALSE(s["skipped_rows"]["imu0"].contains("timestamp decreases")) << s.dump(2);
+  EXPECT_EQ(s["skipped_rows"]["gnss0"]["timestamp outlier"], 1) << s.dump(2);
+  EXPECT_EQ(s["skipped_rows"]["gnss0"]["timestamp decreases"], 1) << s.dump(2);
+  EXPECT_GT(s["imu_samples"].get<int>(), 2300);  // 12 s at 200 Hz, less one row
+  EXPECT_TRUE(s["filter_initialised"].get<bool>());
+  EXPECT_EQ(s["pacing_gaps_skipped"], 1);  // the pps0 "100": counted at --speed max too
+  for (const char* f : {"filter.tum", "gnss.tum", "filter_cov.csv", "filter_state.csv"})
+    EXPECT_TRUE(read_file(a / f) == read_file(b / f)) << f << " differs with --speed 50";
+}
+
+TEST_F(ReplayCli, SigtermEndsAPacingWaitAtOnce) {
+  // --speed 0.0001: every 5 ms IMU step is a wait of 50 s; the signal must not wait for it.
+  testing::TempDir dir;
+  testing::Child replay({GEOPOSED_BINARY, "replay", session(), "--no-slam", "--speed", "0.0001",
+                         "--out", (dir / "out").string()});
+  // The result files are opened before the first sample is read (after the signals are
+  // set up): from then on the replay is pacing.
+  ASSERT_TRUE(
+      wait_until([&] { return std::filesystem::exists(dir / "out" / "filter.tum"); }, 20000))
+      << replay.err();
+  EXPECT_EQ(replay.stop(SIGTERM, 10000), 0) << replay.err();
+  expect_results(dir / "out");
+}
+
+TEST_F(ReplayCli, SighupAndSigquitStopLikeSigtermSigusrAreIgnored) {
+  for (const int sig : {SIGHUP, SIGQUIT}) {
+    const std::string name = sig == SIGHUP ? "SIGHUP" : "SIGQUIT";
+    testing::TempDir dir;
+    testing::Child replay({GEOPOSED_BINARY, "replay", session(), "--no-slam", "--speed", "0.0001",
+                           "--out", (dir / "out").string()});
+    ASSERT_TRUE(
+        wait_until([&] { return std::filesystem::exists(dir / "out" / "filter.tum"); }, 20000))
+        << replay.err();
+    for (const int usr : {SIGUSR1, SIGUSR2}) {
+      const std::string usr_name = usr == SIGUSR1 ? "SIGUSR1" : "SIGUSR2";
+      ASSERT_EQ(::kill(replay.pid(), usr), 0);
+      EXPECT_TRUE(wait_until(
+          [&] { return replay.err().find(usr_name + " ignored") != std::string::npos; }, 10000))
+          << replay.err();
+    }
+    EXPECT_EQ(replay.wait_exit(0), -1) << "killed by SIGUSR1/SIGUSR2: " << replay.err();
+    EXPECT_EQ(replay.stop(sig, 10000), 0) << name << ": " << replay.err();
+    EXPECT_NE(replay.err().find("stopped by a signal (" + name + ")"), std::string::npos)
+        << replay.err();
+    expect_results(dir / "out");
+  }
+}
+
+TEST_F(ReplayCli, LayoutNotesAreWarningsAndAStreamFolderWithoutDataIsAnError) {
+  testing::TempDir dir;
+  const auto simulated = run({GEOPOSED_BINARY, "simulate", "--out", (dir / "s").string(),
+                              "--scenario", "smoke", "--duration", "3", "--no-camera"});
+  ASSERT_EQ(simulated.exit_code, 0) << simulated.err;
+  // --no-camera writes no cam0/ folder at all (it would be an error now).
+  EXPECT_FALSE(std::filesystem::exists(dir / "s" / "cam0"));
+  EXPECT_EQ(run({GEOPOSED_BINARY, "session", "info", (dir / "s").string()}).exit_code, 0);
+  // An unknown key: replayed, with a warning on stderr.
+  testing::write_file(dir / "s" / "session.yaml",
+                      read_file(dir / "s" / "session.yaml") + "surprise_key: 1\n");
+  auto r = run({GEOPOSED_BINARY, "replay", (dir / "s").string(), "--no-slam"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("surprise_key"), std::string::npos) << r.err;
+  // imu0/ without data.csv: an error naming the file, for replay and session info.
+  std::filesystem::remove(dir / "s" / "imu0" / "data.csv");
+  for (const char* cmd : {"replay", "session"}) {
+    r = cmd == std::string("replay")
+            ? run({GEOPOSED_BINARY, "replay", (dir / "s").string(), "--no-slam"})
+            : run({GEOPOSED_BINARY, "session", "info", (dir / "s").string()});
+    EXPECT_NE(r.exit_code, 0) << cmd;
+    EXPECT_NE(r.err.find("imu0/data.csv"), std::string::npos) << cmd << ": " << r.err;
+  }
+}
+
+TEST_F(ReplayCli, NanInSessionYamlIsAnErrorNamingFileLineAndKey) {
+  testing::TempDir dir;
+  const auto simulated = run({GEOPOSED_BINARY, "simulate", "--out", (dir / "s").string(),
+                              "--scenario", "smoke", "--duration", "2", "--no-camera"});
+  ASSERT_EQ(simulated.exit_code, 0) << simulated.err;
+  std::string yaml = read_file(dir / "s" / "session.yaml");
+  const std::string key = "latitude_deg: ";
+  const auto at = yaml.find(key);
+  ASSERT_NE(at, std::string::npos) << yaml;
+  yaml.replace(at + key.size(), yaml.find('\n', at) - at - key.size(), ".nan");
+  testing::write_file(dir / "s" / "session.yaml", yaml);
+  const std::size_t line = 1 + static_cast<std::size_t>(std::count(
+                                   yaml.begin(), yaml.begin() + static_cast<long>(at), '\n'));
+  for (const char* cmd : {"replay", "session"}) {
+    const auto r = cmd == std::string("replay")
+                       ? run({GEOPOSED_BINARY, "replay", (dir / "s").string(), "--no-slam"})
+                       : run({GEOPOSED_BINARY, "session", "info", (dir / "s").string()});
+    EXPECT_NE(r.exit_code, 0) << cmd;
+    EXPECT_NE(r.err.find("session.yaml:" + std::to_string(line)), std::string::npos)
+        << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find("origin.latitude_deg"), std::string::npos) << cmd << ": " << r.err;
+  }
 }
 
 }  // namespace

@@ -153,6 +153,37 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   if (std::getenv("GEOPOSED_TEST_VERBOSE")) std::cerr << server.err();
 }
 
+TEST_F(RunProcess, SigusrIsIgnoredAndSigquitStopsWithTheCleanup) {
+  // Signals that used to kill the service without its cleanup (socket left behind).
+  write_file(rig_.dir() / "geoposed.yaml", rig_.config("info"));
+  Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()});
+  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();
+  std::thread player([this] { rig_.play(); });
+  struct StopPlayer {
+    std::thread& t;
+    LiveRig& rig;
+    ~StopPlayer() {
+      rig.stop();
+      t.join();
+    }
+  } stop_player{player, rig_};
+  for (const auto& [sig, name] : {std::pair{SIGUSR1, "SIGUSR1"}, std::pair{SIGUSR2, "SIGUSR2"}}) {
+    ASSERT_EQ(::kill(server.pid(), sig), 0);
+    const std::string logged = std::string(name) + ": ignored";
+    bool seen = false;
+    for (int i = 0; i < 500 && !seen; ++i) {  // up to 10 s
+      seen = server.err().find(logged) != std::string::npos;
+      if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_TRUE(seen) << server.err();
+  }
+  EXPECT_EQ(server.wait_exit(0), -1) << "killed by SIGUSR1/SIGUSR2: " << server.err();
+  EXPECT_EQ(server.stop(SIGQUIT), 0) << server.err();
+  EXPECT_FALSE(fs::exists(rig_.socket())) << "socket not removed";
+  EXPECT_NE(server.err().find("SIGQUIT: stopping"), std::string::npos) << server.err();
+  EXPECT_NE(server.err().find("stopped:"), std::string::npos) << server.err();
+}
+
 TEST(RunCli, ConfigurationErrorsAreNamed) {
   TempDir dir_;
   write_file(dir_ / "geoposed.yaml", "devices:\n  cam0: /dev/video0\n");

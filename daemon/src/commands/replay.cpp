@@ -123,10 +123,15 @@ int run_replay_command(const ReplayArgs& a) {
       std::cerr << "geoposed replay: note: the SLAM back end is not implemented yet; "
                    "running fusion only (as with --no-slam)\n";
     service::configure_logging(log_level);  // stderr (or the journal): stdout is the summary
-    // SIGTERM / SIGINT: stop reading, process what was read, write the results, close the
-    // sockets (a second signal kills as usual). Before any thread is started.
-    StopSignals signals;
+    // SIGTERM / SIGINT / SIGHUP / SIGQUIT: stop reading (also while pacing), process what
+    // was read, write the results, close the sockets (a second signal kills as usual).
+    // SIGUSR1 / SIGUSR2: ignored. Before any thread is started.
+    StopSignals signals(
+        [](int sig) { std::cerr << "geoposed replay: " << signal_name(sig) << " ignored\n"; });
     o.stop = &signals.stop();
+    o.warn = [](const std::string& message) {
+      std::cerr << "geoposed replay: warning: " << message << '\n';
+    };
     // --socket / --gpsd: serve clients exactly as the service does, while replaying.
     std::unique_ptr<service::Publisher> publisher;
     std::unique_ptr<PublishingSink> publishing;
@@ -162,7 +167,8 @@ int run_replay_command(const ReplayArgs& a) {
     }
     const pipeline::ReplayResult r = pipeline::run_replay(o);
     if (signals.stopped())
-      std::cerr << "geoposed replay: stopped by a signal; the results cover the samples read\n";
+      std::cerr << "geoposed replay: stopped by a signal (" << signal_name(signals.signal())
+                << "); the results cover the samples read\n";
     if (trace) trace->write(a.latency_trace);
     if (publisher) {
       notifier.status("replay finished");

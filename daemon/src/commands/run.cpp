@@ -3,7 +3,8 @@
 //   GnssDriver (serial NMEA + PPS) ─┐
 //   IioImuDriver imu0, mag0 ────────┴─ offer() ─► LivePipeline: queue ─► FusionStage
 //                                                    ─► PublishingSink ─► Publisher
-//   main thread: signalfd (SIGTERM/SIGINT stop, SIGHUP reload) + periodic status
+//   main thread: signalfd (SIGTERM/SIGINT/SIGQUIT stop, SIGHUP reload, SIGUSR1/2
+//                ignored) + periodic status
 //
 // Signals are blocked in every thread (before any is started) and read from a
 // signalfd by the main thread: no work happens in a signal handler.
@@ -131,8 +132,11 @@ struct RateMeter {
 };
 
 int run_service(const RunArgs& args) {
-  // SIGTERM, SIGINT and SIGHUP, blocked for the whole process and read from a signalfd.
-  SignalFd signals({SIGTERM, SIGINT, SIGHUP});  // first: threads started below inherit the mask
+  // Blocked for the whole process and read from a signalfd: SIGTERM, SIGINT, SIGQUIT stop
+  // (with the cleanup: socket removed, STOPPING=1), SIGHUP reloads, SIGUSR1/SIGUSR2 are
+  // ignored with a log line (none of them kills the service without its cleanup).
+  // First: threads started below inherit the mask.
+  SignalFd signals({SIGTERM, SIGINT, SIGQUIT, SIGHUP, SIGUSR1, SIGUSR2});
   Loaded config = load(args.config);
   service::configure_logging(config.service.log_level);
   const pipeline::DevicesConfig& dev = config.pipeline.devices;
@@ -234,9 +238,13 @@ int run_service(const RunArgs& args) {
         0,
         std::chrono::duration_cast<std::chrono::milliseconds>(next_status - Clock::now()).count()));
     const int sig = signals.wait(wait_ms);
-    if (sig == SIGTERM || sig == SIGINT) {
-      spdlog::info("{}: stopping", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    if (sig == SIGTERM || sig == SIGINT || sig == SIGQUIT) {
+      spdlog::info("{}: stopping", signal_name(sig));
       break;
+    }
+    if (sig == SIGUSR1 || sig == SIGUSR2) {
+      spdlog::info("{}: ignored", signal_name(sig));
+      continue;
     }
     if (sig == SIGHUP) {
       notifier.reloading();
