@@ -288,10 +288,11 @@ TEST_F(ReplayCli, HostileRowsAreSkippedAsOutliersWithTheSameResultsAtAnySpeed) {
   const auto r =
       run({GEOPOSED_BINARY, "replay", hostile_session(), "--no-slam", "--out", a.path().string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", hostile_session(), "--no-slam", "--sequential",
-                 "--speed", "50", "--out", b.path().string()})
-                .exit_code,
-            0);
+  {  // paced: must not wait out the jumps (bounded wait: a regression fails, not hangs)
+    testing::Child paced({GEOPOSED_BINARY, "replay", hostile_session(), "--no-slam", "--sequential",
+                          "--speed", "50", "--out", b.path().string()});
+    ASSERT_EQ(paced.wait_exit(60000), 0) << paced.err();
+  }
   const json s = json::parse(read_file(a / "summary.json"));
   // One IMU row lost to the spike, not the half of the file after it.
   EXPECT_EQ(s["skipped_rows"]["imu0"]["timestamp outlier"], 1) << s.dump(2);
@@ -305,15 +306,26 @@ TEST_F(ReplayCli, HostileRowsAreSkippedAsOutliersWithTheSameResultsAtAnySpeed) {
     EXPECT_TRUE(read_file(a / f) == read_file(b / f)) << f << " differs with --speed 50";
 }
 
+/// A replay of the 12 s session at --speed 0.0001 (every 5 ms IMU step is a wait of
+/// 50 s) serving a socket; returns once the socket is there (the signals are handled
+/// from before it is created), false when it did not come.
+bool start_slow_replay(std::optional<testing::Child>& replay, const std::string& session,
+                       const testing::TempDir& dir) {
+  replay.emplace(std::vector<std::string>{GEOPOSED_BINARY, "replay", session, "--no-slam",
+                                          "--speed", "0.0001", "--out", (dir / "out").string(),
+                                          "--socket", (dir / "g.sock").string()});
+  return wait_until([&] { return std::filesystem::exists(dir / "g.sock"); }, 20000);
+}
+
 TEST_F(ReplayCli, SigtermEndsAPacingWaitAtOnce) {
-  // --speed 0.0001: every 5 ms IMU step is a wait of 50 s; the signal must not wait for it.
+  // --speed 0.0001: every 5 ms IMU step is a wait of 50 s. The warning about the pps0
+  // "100" jump comes from the reader thread once it is past it: from then on it is
+  // pacing, and the signal must not wait for the sample it waits for.
   testing::TempDir dir;
-  testing::Child replay({GEOPOSED_BINARY, "replay", session(), "--no-slam", "--speed", "0.0001",
-                         "--out", (dir / "out").string()});
-  // The result files are opened before the first sample is read (after the signals are
-  // set up): from then on the replay is pacing.
+  testing::Child replay({GEOPOSED_BINARY, "replay", hostile_session(), "--no-slam", "--speed",
+                         "0.0001", "--out", (dir / "out").string()});
   ASSERT_TRUE(
-      wait_until([&] { return std::filesystem::exists(dir / "out" / "filter.tum"); }, 20000))
+      wait_until([&] { return replay.err().find("not waited out") != std::string::npos; }, 20000))
       << replay.err();
   EXPECT_EQ(replay.stop(SIGTERM, 10000), 0) << replay.err();
   expect_results(dir / "out");
@@ -323,23 +335,21 @@ TEST_F(ReplayCli, SighupAndSigquitStopLikeSigtermSigusrAreIgnored) {
   for (const int sig : {SIGHUP, SIGQUIT}) {
     const std::string name = sig == SIGHUP ? "SIGHUP" : "SIGQUIT";
     testing::TempDir dir;
-    testing::Child replay({GEOPOSED_BINARY, "replay", session(), "--no-slam", "--speed", "0.0001",
-                           "--out", (dir / "out").string()});
-    ASSERT_TRUE(
-        wait_until([&] { return std::filesystem::exists(dir / "out" / "filter.tum"); }, 20000))
-        << replay.err();
+    std::optional<testing::Child> replay;
+    ASSERT_TRUE(start_slow_replay(replay, session(), dir)) << replay->err();
     for (const int usr : {SIGUSR1, SIGUSR2}) {
       const std::string usr_name = usr == SIGUSR1 ? "SIGUSR1" : "SIGUSR2";
-      ASSERT_EQ(::kill(replay.pid(), usr), 0);
+      ASSERT_EQ(::kill(replay->pid(), usr), 0);
       EXPECT_TRUE(wait_until(
-          [&] { return replay.err().find(usr_name + " ignored") != std::string::npos; }, 10000))
-          << replay.err();
+          [&] { return replay->err().find(usr_name + " ignored") != std::string::npos; }, 10000))
+          << replay->err();
     }
-    EXPECT_EQ(replay.wait_exit(0), -1) << "killed by SIGUSR1/SIGUSR2: " << replay.err();
-    EXPECT_EQ(replay.stop(sig, 10000), 0) << name << ": " << replay.err();
-    EXPECT_NE(replay.err().find("stopped by a signal (" + name + ")"), std::string::npos)
-        << replay.err();
+    EXPECT_EQ(replay->wait_exit(0), -1) << "killed by SIGUSR1/SIGUSR2: " << replay->err();
+    EXPECT_EQ(replay->stop(sig, 10000), 0) << name << ": " << replay->err();
+    EXPECT_NE(replay->err().find("stopped by a signal (" + name + ")"), std::string::npos)
+        << replay->err();
     expect_results(dir / "out");
+    EXPECT_FALSE(std::filesystem::exists(dir / "g.sock")) << name << ": socket left behind";
   }
 }
 
