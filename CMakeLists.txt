@@ -21,6 +21,7 @@ endif()
 option(GEOPOSED_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GEOPOSED_BUILD_TESTS "Build the test suite" ON)
 option(GEOPOSED_BUILD_BENCHMARKS "Build the Google Benchmark microbenchmarks" ON)
+option(GEOPOSED_FUZZ "Build the fuzz harnesses with libFuzzer (clang; scripts/fuzz)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake /usr/share/cmake/geographiclib)
 include(GeoposedOptions)

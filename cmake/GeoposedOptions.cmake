@@ -10,3 +10,12 @@ if(GEOPOSED_SANITIZE)
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(geoposed_options INTERFACE -fsanitize=address,undefined)
 endif()
+
+# GEOPOSED_FUZZ (clang only; scripts/fuzz): every library is built with libFuzzer's
+# coverage instrumentation, and the harnesses in tests/fuzz/ link libFuzzer's main.
+if(GEOPOSED_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GEOPOSED_FUZZ needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  target_compile_options(geoposed_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()
