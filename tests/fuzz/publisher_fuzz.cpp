@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 #include <string>
 #include <string_view>
 
@@ -34,6 +35,7 @@ struct Server {
   fs::path dir;
   std::unique_ptr<Publisher> publisher;
   Server() {
+    spdlog::set_level(spdlog::level::off);  // it checks behaviour; a warning per input is noise
     dir = fuzz_scratch_dir("fuzz-pub");
     PublisherConfig c;
     c.socket_path = (dir / "pose.sock").string();
