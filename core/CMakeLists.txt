@@ -8,6 +8,7 @@ add_library(geoposed_core
   src/geodesy.cpp
   src/calibration.cpp
   src/session.cpp
+  src/yaml.cpp
   src/session_reader.cpp
   src/session_writer.cpp
   src/tum.cpp

@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "geoposed/core/error.hpp"
+#include "geoposed/core/yaml.hpp"
 
 namespace geoposed {
 namespace fs = std::filesystem;
@@ -49,6 +50,12 @@ struct YamlFile {
   /// `parent[key]`, which must exist; `where` is the dotted key path for messages.
   YAML::Node require(const YAML::Node& parent, const std::string& key,
                      const std::string& where) const {
+    if (!parent.IsMap()) {
+      const auto dot = where.rfind('.');
+      fail(parent, dot == std::string::npos
+                       ? "the document must be a mapping (looking for key '" + where + "')"
+                       : "key '" + where.substr(0, dot) + "' must be a mapping");
+    }
     YAML::Node n = parent[key];
     if (!n) fail(parent, "missing key '" + where + "'");
     return n;
@@ -136,7 +143,7 @@ void check_keys(const YAML::Node& node, const std::set<std::string>& known,
                 const std::string& where, const fs::path& file, std::vector<std::string>& notes) {
   if (!node.IsMap()) return;
   for (const auto& kv : node) {
-    const auto key = kv.first.as<std::string>();
+    const auto key = yaml_key(kv.first, file);
     if (!known.count(key))
       notes.push_back(file.string() + ": unknown key '" + (where.empty() ? "" : where + ".") + key +
                       "' ignored");

@@ -319,6 +319,29 @@ TEST(SessionReader, NmeaLinesWithGarbageDigitPrefixes) {
   EXPECT_TRUE(std::is_sorted(r.times.begin(), r.times.end()));
 }
 
+// Found by tests/fuzz (session_yaml): a scalar where a mapping belongs threw yaml-cpp's
+// BadSubscript, and a key that is a mapping its BadConversion, out of open_session.
+TEST(SessionReader, YamlOfTheWrongShapeIsAnErrorNamingFileAndLine) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"origin: 47.07\n", "key 'origin' must be a mapping"},
+      {"gnss0: [0, 0, 0.05]\n", "key 'gnss0' must be a mapping"},
+      {"{a: 1}: 2\n", "a key must be a name"},
+  };
+  for (const auto& [extra, text] : cases) {
+    TempDir dir;
+    write_file(dir / "gnss0/nmea.txt", "1 $GPGGA\n");
+    write_file(dir / "session.yaml", minimal_yaml(extra));
+    try {
+      open_session(dir.path());
+      ADD_FAILURE() << extra << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), dir / "session.yaml");
+      EXPECT_EQ(e.line(), 3u) << e.what();
+      EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(SessionReader, NonFiniteYamlNumbersAreErrorsNamingFileLineAndKey) {
   for (const char* bad : {".nan", ".inf", "-.inf", ".NaN"}) {
     TempDir dir;

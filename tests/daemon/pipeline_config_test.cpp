@@ -392,5 +392,15 @@ TEST(PipelineConfig, MergeLetsTheSessionWin) {
   EXPECT_EQ(m.cam0->fu, 123);
 }
 
+// Found by tests/fuzz (config): YAML allows a mapping or a list as a key; yaml-cpp then
+// threw BadConversion out of the loader. Now it is an InputError naming the line.
+TEST(PipelineConfig, AKeyThatIsNotANameIsAnErrorNamingItsLine) {
+  expect_error("origin: {latitude_deg: 47, longitude_deg: 15, height_m: 1}\n{level: debug}: 1\n",
+               2, "a key must be a name");
+  expect_error("fusion:\n  ? [a, b]\n  : 1\n", 2, "a key must be a name");
+  // A scalar where a mapping of required keys belongs (yaml-cpp's BadSubscript before).
+  expect_error("origin: 47.07\n", 1, "origin");
+}
+
 }  // namespace
 }  // namespace geoposed::pipeline

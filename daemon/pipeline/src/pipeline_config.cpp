@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "geoposed/core/error.hpp"
+#include "geoposed/core/yaml.hpp"
 
 namespace geoposed::pipeline {
 namespace fs = std::filesystem;
@@ -64,6 +65,7 @@ struct Doc {
   }
   YAML::Node require(const YAML::Node& parent, const std::string& key,
                      const std::string& where) const {
+    mapping(parent, where);
     const YAML::Node n = parent[key];
     if (!n) fail(parent, "missing key " + where + "." + key);
     return n;
@@ -74,7 +76,7 @@ struct Doc {
             const std::function<void(const std::string&, const YAML::Node&)>& handle) const {
     mapping(map, where);
     for (const auto& kv : map) {
-      const std::string key = kv.first.as<std::string>();
+      const std::string key = yaml_key(kv.first, file);
       if (!known.count(key)) {
         if (strict) fail(kv.first, "unknown key " + where + "." + key);
         continue;
@@ -474,7 +476,7 @@ PipelineConfig parse_pipeline_config(const std::string& yaml, const fs::path& fi
   const Doc d{file, true};
   if (!root.IsMap()) d.fail(root, "the configuration must be a mapping");
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = yaml_key(kv.first, file);
     const YAML::Node& v = kv.second;
     if (key == "service" || key == "logging") {
       continue;  // service::load_service_config

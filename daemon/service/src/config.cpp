@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "geoposed/core/error.hpp"
+#include "geoposed/core/yaml.hpp"
 
 namespace geoposed::service {
 namespace {
@@ -78,7 +79,7 @@ ServiceConfig parse_service_config(const std::string& yaml, const std::filesyste
     if (!s.IsMap()) throw InputError(file, line_of(s), "service: must be a mapping");
     auto& p = c.publisher;
     for (const auto& kv : s) {
-      const std::string key = kv.first.as<std::string>();
+      const std::string key = yaml_key(kv.first, file);
       const std::string name = "service." + key;
       const YAML::Node& v = kv.second;
       if (key == "socket") {
@@ -130,7 +131,7 @@ ServiceConfig parse_service_config(const std::string& yaml, const std::filesyste
   if (const YAML::Node l = root["logging"]) {
     if (!l.IsMap()) throw InputError(file, line_of(l), "logging: must be a mapping");
     for (const auto& kv : l) {
-      const std::string key = kv.first.as<std::string>();
+      const std::string key = yaml_key(kv.first, file);
       if (key != "level") throw InputError(file, line_of(kv.first), "unknown key logging." + key);
       c.log_level = get<std::string>(kv.second, "logging.level", file);
       static const std::set<std::string> levels = {"trace", "debug",    "info", "warn",

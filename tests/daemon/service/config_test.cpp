@@ -43,6 +43,14 @@ std::string error_of(const std::string& yaml) {
   return "";
 }
 
+// Found by tests/fuzz (config): a key that is a mapping threw yaml-cpp's BadConversion.
+TEST(ServiceConfig, AKeyThatIsNotANameIsAnErrorNamingItsLine) {
+  EXPECT_NE(error_of("service:\n  socket: /a\n  {a: 1}: 2\n").find("g.yaml:3: a key must be a name"),
+            std::string::npos);
+  EXPECT_NE(error_of("logging:\n  [level]: debug\n").find("g.yaml:2: a key must be a name"),
+            std::string::npos);
+}
+
 TEST(ServiceConfig, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of("service:\n  socket: /a\n  sokcet_mode: \"0660\"\n"),
             "g.yaml:3: unknown key service.sokcet_mode");

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "geoposed/core/error.hpp"
+#include "geoposed/core/yaml.hpp"
 #include "geoposed/drivers/nmea/writer.hpp"
 
 namespace geoposed::simulate {
@@ -50,7 +51,7 @@ class Reader {
     if (!map.IsMap()) fail(map, path, "expected a mapping");
     const std::set<std::string> ok(allowed.begin(), allowed.end());
     for (const auto& kv : map) {
-      const std::string k = kv.first.as<std::string>();
+      const std::string k = yaml_key(kv.first, source_);
       if (!ok.count(k)) fail(kv.first, join(path, k), "unknown key");
     }
   }
