@@ -123,6 +123,106 @@ struct Received {
   std::string error;
 };
 
+// Issue 16: at --speed max the pipeline outran the publisher's loop, which dropped the
+// oldest items of its hand-over queue without a trace (58,746 of 122,812 poses, with
+// consecutive sequence numbers). Replay now waits for room instead. With a client queue
+// that holds the whole session (so no client can lose its own frames), each of 16 clients
+// must get every pose of filter.tum at an IMU sample, and every published message with
+// no gap in the sequence numbers. (This end-to-end check passes with the old publisher
+// too on this machine: its loop kept up with these in-process readers. The loss needs a
+// loop slower than the pipeline, which Publisher.BlockWhenFullLosesNothingFromAFastProducer
+// forces; this test holds the contract for the whole replay.)
+TEST_F(ReplayService, AtMaxSpeedSixteenClientsGetEveryMessage) {
+  testing::TempDir dir;
+  const auto long_session = dir / "session";
+  const auto sim = testing::run({GEOPOSED_BINARY, "simulate", "--out", long_session.string(),
+                                 "--scenario", "smoke", "--no-camera", "--seed", "6",
+                                 "--duration", "120"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  testing::write_file(dir / "geoposed.yaml", "service:\n  client_queue: 65536\n");
+  const auto sock = dir / "geoposed.sock";
+  const auto out = dir / "out";
+  testing::Child server({GEOPOSED_BINARY, "replay", long_session.string(), "--no-slam",
+                         "--imu-poses", "--out", out.string(), "--socket", sock.string(),
+                         "--config", (dir / "geoposed.yaml").string(), "--speed", "max",
+                         "--wait-clients", std::to_string(kClients), "--linger", "120"});
+  ASSERT_TRUE(wait_until([&] { return std::filesystem::exists(sock); }, 20000)) << server.err();
+  std::vector<Client> clients;
+  for (int i = 0; i < kClients; ++i) clients.push_back(Client::connect(sock.string(), 20000));
+  for (auto& c : clients)
+    c.subscribe({v1::STREAM_POSE, v1::STREAM_CAMERA_POSE, v1::STREAM_GNSS, v1::STREAM_KEYFRAME,
+                 v1::STREAM_CALIBRATION});
+
+  // summary.json is written once every result row is (before --linger): the last pose's
+  // time is then known, and each reader stops when it has it.
+  std::atomic<TimestampNs> last_t{std::numeric_limits<TimestampNs>::max()};
+  std::atomic<bool> give_up{false};
+  std::vector<Received> got(kClients);
+  std::vector<std::thread> readers;
+  for (int i = 0; i < kClients; ++i) {
+    readers.emplace_back([&, i] {
+      try {
+        while (!give_up) {
+          if (!got[i].poses.empty() && got[i].poses.back().t_ns() >= last_t) break;
+          auto e = clients[i].next(200);
+          if (!e) {
+            if (clients[i].closed()) break;
+            continue;
+          }
+          if (e->sequence() > 0) got[i].all.push_back(*e);
+          if (e->has_drop_notice()) got[i].dropped += e->drop_notice().dropped();
+          if (e->has_pose() && e->pose().frame() == v1::FRAME_BODY) got[i].poses.push_back(e->pose());
+        }
+      } catch (const std::exception& ex) {
+        got[i].error = ex.what();
+      }
+    });
+  }
+  const bool finished =
+      wait_until([&] { return std::filesystem::exists(out / "summary.json"); }, 120000);
+  std::vector<StampedPose> filter;
+  std::set<TimestampNs> imu_pose_times;
+  if (finished) {
+    filter = read_tum(out / "filter.tum");
+    std::set<TimestampNs> imu_times;
+    std::istringstream in(testing::read_file(long_session / "imu0" / "data.csv"));
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty() && line[0] != '#') imu_times.insert(std::stoll(line.substr(0, line.find(','))));
+    for (const auto& r : filter)
+      if (imu_times.count(r.t_ns)) imu_pose_times.insert(r.t_ns);
+    if (!imu_pose_times.empty()) last_t = *imu_pose_times.rbegin();
+  }
+  if (imu_pose_times.empty()) give_up = true;
+  std::thread watchdog([&] {  // a reader that never gets the last pose gives up
+    for (int k = 0; k < 600 && !give_up; ++k)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    give_up = true;
+  });
+  for (auto& t : readers) t.join();
+  give_up = true;
+  watchdog.join();
+  clients.clear();  // the replay's --linger ends when every client has gone
+  ASSERT_TRUE(finished) << server.err();
+  ASSERT_GT(imu_pose_times.size(), 20000u);  // more than the hand-over queue holds (8192)
+
+  for (int i = 0; i < kClients; ++i) {
+    SCOPED_TRACE("client " + std::to_string(i));
+    const Received& g = got[i];
+    EXPECT_EQ(g.error, "");
+    EXPECT_EQ(g.dropped, 0u);
+    std::set<TimestampNs> times;
+    for (const auto& p : g.poses) times.insert(p.t_ns());
+    EXPECT_EQ(times.size(), imu_pose_times.size());
+    EXPECT_TRUE(times == imu_pose_times) << "poses missing from the stream";
+    for (std::size_t k = 0; k < g.all.size(); ++k)
+      if (g.all[k].sequence() != k + 1) {
+        ADD_FAILURE() << "sequence " << g.all[k].sequence() << " at position " << k + 1;
+        break;
+      }
+  }
+  EXPECT_EQ(server.wait_exit(60000), 0) << server.err();
+}
+
 TEST_F(ReplayService, SocketActivatedReplayServesSixteenClientsTheWholeStream) {
   testing::TempDir dir;
   const auto sock = dir / "geoposed.sock";
