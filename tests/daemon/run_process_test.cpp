@@ -57,6 +57,23 @@ bool wait_for_file(const fs::path& p, int timeout_ms) {
   return fs::exists(p);
 }
 
+/// Plays the rig's devices on a thread for as long as it lives (stopped and joined at the
+/// end of the test, whichever way it ends).
+class PlayingRig {
+ public:
+  explicit PlayingRig(LiveRig& rig) : rig_(rig), player_([&rig] { rig.play(); }) {}
+  ~PlayingRig() {
+    rig_.stop();
+    player_.join();
+  }
+  PlayingRig(const PlayingRig&) = delete;
+  PlayingRig& operator=(const PlayingRig&) = delete;
+
+ private:
+  LiveRig& rig_;
+  std::thread player_;
+};
+
 TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   write_file(rig_.dir() / "geoposed.yaml", rig_.config("info"));
   testing::NotifyListener notify(rig_.dir() / "notify.sock");
@@ -64,15 +81,7 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()},
                {"NOTIFY_SOCKET=" + (rig_.dir() / "notify.sock").string()});
   ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();  // generous: loaded CI
-  std::thread player([this] { rig_.play(); });
-  struct StopPlayer {
-    std::thread& t;
-    LiveRig& rig;
-    ~StopPlayer() {
-      rig.stop();
-      t.join();
-    }
-  } stop_player{player, rig_};
+  const PlayingRig playing(rig_);
 
   Child client({GEOPOSECTL_BINARY, "--socket", rig_.socket(), "watch", "--json", "--gnss"});
   int fixes = 0, poses = 0, imu_rate_steps = 0;
@@ -158,15 +167,7 @@ TEST_F(RunProcess, SigusrIsIgnoredAndSigquitStopsWithTheCleanup) {
   write_file(rig_.dir() / "geoposed.yaml", rig_.config("info"));
   Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()});
   ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();
-  std::thread player([this] { rig_.play(); });
-  struct StopPlayer {
-    std::thread& t;
-    LiveRig& rig;
-    ~StopPlayer() {
-      rig.stop();
-      t.join();
-    }
-  } stop_player{player, rig_};
+  const PlayingRig playing(rig_);
   for (const auto& [sig, name] : {std::pair{SIGUSR1, "SIGUSR1"}, std::pair{SIGUSR2, "SIGUSR2"}}) {
     ASSERT_EQ(::kill(server.pid(), sig), 0);
     const std::string logged = std::string(name) + ": ignored";

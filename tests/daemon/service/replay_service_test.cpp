@@ -94,6 +94,15 @@ bool wait_until(Pred pred, int timeout_ms) {
   return true;
 }
 
+/// The time stamps of a session's imu0/data.csv.
+std::set<TimestampNs> imu_times(const std::filesystem::path& session) {
+  std::set<TimestampNs> t;
+  std::istringstream in(testing::read_file(session / "imu0" / "data.csv"));
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] != '#') t.insert(std::stoll(line.substr(0, line.find(','))));
+  return t;
+}
+
 class ReplayService : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -104,14 +113,7 @@ class ReplayService : public ::testing::Test {
   }
   static void TearDownTestSuite() { delete dir_; }
   static std::string session() { return (*dir_ / "session").string(); }
-  /// The time stamps of imu0/data.csv.
-  static std::set<TimestampNs> session_imu_times() {
-    std::set<TimestampNs> t;
-    std::istringstream in(testing::read_file(*dir_ / "session" / "imu0" / "data.csv"));
-    for (std::string line; std::getline(in, line);)
-      if (!line.empty() && line[0] != '#') t.insert(std::stoll(line.substr(0, line.find(','))));
-    return t;
-  }
+  static std::set<TimestampNs> session_imu_times() { return imu_times(*dir_ / "session"); }
   static testing::TempDir* dir_;
 };
 testing::TempDir* ReplayService::dir_ = nullptr;
@@ -121,6 +123,63 @@ struct Received {
   std::vector<v1::Pose> poses;    // body poses
   std::uint64_t dropped = 0;
   std::string error;
+};
+
+/// One reader thread per client, each collecting what it receives until it has a body
+/// pose at or after the last pose time (known once the replay has finished: set it with
+/// finish()), its connection closes, or it gives up.
+class StreamReaders {
+ public:
+  explicit StreamReaders(std::vector<Client>& clients) : got_(clients.size()) {
+    for (std::size_t i = 0; i < clients.size(); ++i)
+      threads_.emplace_back([this, &c = clients[i], &g = got_[i]] { read(c, g); });
+  }
+  ~StreamReaders() {
+    give_up_ = true;
+    for (auto& t : threads_)
+      if (t.joinable()) t.join();
+  }
+
+  /// The replay has finished and its last pose is at `last_t` (nullopt: it failed; the
+  /// readers give up). Waits for every reader; one that has not got the last pose after
+  /// `timeout_ms` gives up. Returns what each received.
+  std::vector<Received>& finish(std::optional<TimestampNs> last_t, int timeout_ms) {
+    if (last_t) last_t_ = *last_t;
+    else give_up_ = true;
+    std::thread watchdog([this, timeout_ms] {
+      for (int k = 0; k < timeout_ms / 100 && !give_up_; ++k)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      give_up_ = true;
+    });
+    for (auto& t : threads_) t.join();
+    give_up_ = true;
+    watchdog.join();
+    return got_;
+  }
+
+ private:
+  void read(Client& c, Received& g) {
+    try {
+      while (!give_up_) {
+        if (!g.poses.empty() && g.poses.back().t_ns() >= last_t_) break;
+        auto e = c.next(200);
+        if (!e) {
+          if (c.closed()) break;
+          continue;
+        }
+        if (e->sequence() > 0) g.all.push_back(*e);
+        if (e->has_drop_notice()) g.dropped += e->drop_notice().dropped();
+        if (e->has_pose() && e->pose().frame() == v1::FRAME_BODY) g.poses.push_back(e->pose());
+      }
+    } catch (const std::exception& ex) {
+      g.error = ex.what();
+    }
+  }
+
+  std::vector<Received> got_;
+  std::atomic<TimestampNs> last_t_{std::numeric_limits<TimestampNs>::max()};
+  std::atomic<bool> give_up_{false};
+  std::vector<std::thread> threads_;
 };
 
 // Issue 16: at --speed max the pipeline outran the publisher's loop, which dropped the
@@ -155,52 +214,17 @@ TEST_F(ReplayService, AtMaxSpeedSixteenClientsGetEveryMessage) {
 
   // summary.json is written once every result row is (before --linger): the last pose's
   // time is then known, and each reader stops when it has it.
-  std::atomic<TimestampNs> last_t{std::numeric_limits<TimestampNs>::max()};
-  std::atomic<bool> give_up{false};
-  std::vector<Received> got(kClients);
-  std::vector<std::thread> readers;
-  for (int i = 0; i < kClients; ++i) {
-    readers.emplace_back([&, i] {
-      try {
-        while (!give_up) {
-          if (!got[i].poses.empty() && got[i].poses.back().t_ns() >= last_t) break;
-          auto e = clients[i].next(200);
-          if (!e) {
-            if (clients[i].closed()) break;
-            continue;
-          }
-          if (e->sequence() > 0) got[i].all.push_back(*e);
-          if (e->has_drop_notice()) got[i].dropped += e->drop_notice().dropped();
-          if (e->has_pose() && e->pose().frame() == v1::FRAME_BODY) got[i].poses.push_back(e->pose());
-        }
-      } catch (const std::exception& ex) {
-        got[i].error = ex.what();
-      }
-    });
-  }
+  StreamReaders readers(clients);
   const bool finished =
       wait_until([&] { return std::filesystem::exists(out / "summary.json"); }, 120000);
-  std::vector<StampedPose> filter;
   std::set<TimestampNs> imu_pose_times;
   if (finished) {
-    filter = read_tum(out / "filter.tum");
-    std::set<TimestampNs> imu_times;
-    std::istringstream in(testing::read_file(long_session / "imu0" / "data.csv"));
-    for (std::string line; std::getline(in, line);)
-      if (!line.empty() && line[0] != '#') imu_times.insert(std::stoll(line.substr(0, line.find(','))));
-    for (const auto& r : filter)
-      if (imu_times.count(r.t_ns)) imu_pose_times.insert(r.t_ns);
-    if (!imu_pose_times.empty()) last_t = *imu_pose_times.rbegin();
+    const std::set<TimestampNs> imu = imu_times(long_session);
+    for (const auto& r : read_tum(out / "filter.tum"))
+      if (imu.count(r.t_ns)) imu_pose_times.insert(r.t_ns);
   }
-  if (imu_pose_times.empty()) give_up = true;
-  std::thread watchdog([&] {  // a reader that never gets the last pose gives up
-    for (int k = 0; k < 600 && !give_up; ++k)
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    give_up = true;
-  });
-  for (auto& t : readers) t.join();
-  give_up = true;
-  watchdog.join();
+  const std::vector<Received>& got = readers.finish(
+      imu_pose_times.empty() ? std::nullopt : std::optional(*imu_pose_times.rbegin()), 60000);
   clients.clear();  // the replay's --linger ends when every client has gone
   ASSERT_TRUE(finished) << server.err();
   ASSERT_GT(imu_pose_times.size(), 20000u);  // more than the hand-over queue holds (8192)
@@ -279,47 +303,12 @@ TEST_F(ReplayService, SocketActivatedReplayServesSixteenClientsTheWholeStream) {
 
   // Readers run until they have the last pose of the replay; its time is known once the
   // replay has finished (filter.tum is written before the "replay finished" status).
-  std::atomic<TimestampNs> last_t{std::numeric_limits<TimestampNs>::max()};
-  std::atomic<bool> give_up{false};
-  std::vector<Received> got(kClients);
-  std::vector<std::thread> readers;
-  for (int i = 0; i < kClients; ++i) {
-    readers.emplace_back([&, i] {
-      try {
-        while (!give_up) {
-          if (!got[i].poses.empty() && got[i].poses.back().t_ns() >= last_t) break;
-          auto e = clients[i].next(200);
-          if (!e) {
-            if (clients[i].closed()) break;
-            continue;
-          }
-          if (e->sequence() > 0) got[i].all.push_back(*e);
-          if (e->has_drop_notice()) got[i].dropped += e->drop_notice().dropped();
-          if (e->has_pose() && e->pose().frame() == v1::FRAME_BODY) {
-            got[i].poses.push_back(e->pose());
-          }
-        }
-      } catch (const std::exception& ex) {
-        got[i].error = ex.what();
-      }
-    });
-  }
+  StreamReaders readers(clients);
   const bool finished = wait_until([&] { return notify.seen("STATUS=replay finished"); }, 90000);
   std::vector<StampedPose> filter;
-  if (finished) {
-    filter = read_tum(out / "filter.tum");
-    if (!filter.empty()) last_t = filter.back().t_ns;
-  }
-  if (!finished || filter.empty()) give_up = true;
-  // A reader that never gets the last pose gives up after a generous time.
-  std::thread watchdog([&] {
-    for (int k = 0; k < 300 && !give_up; ++k)
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    give_up = true;
-  });
-  for (auto& t : readers) t.join();
-  give_up = true;
-  watchdog.join();
+  if (finished) filter = read_tum(out / "filter.tum");
+  const std::vector<Received>& got = readers.finish(
+      filter.empty() ? std::nullopt : std::optional(filter.back().t_ns), 30000);
   ASSERT_TRUE(finished) << server.err();
   ASSERT_GT(filter.size(), 1000u);
 
