@@ -6,6 +6,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <tuple>
 #include <type_traits>
 
 #include "geoposed/core/error.hpp"
@@ -174,10 +175,13 @@ CameraCalibration read_camera(const YamlFile& f, const YAML::Node& cam, const st
     c.distortion_coeffs =
         f.numbers(f.require(cam, coeff_key, w + "." + coeff_key), w + "." + coeff_key, 4);
   const auto res = f.numbers(f.require(cam, "resolution", w + ".resolution"), w + ".resolution", 2);
-  c.width = static_cast<int>(res[0]);
-  c.height = static_cast<int>(res[1]);
-  if (c.width <= 0 || c.height <= 0 || c.fu <= 0 || c.fv <= 0)
-    f.fail(cam, "key '" + w + "': resolution and focal lengths must be positive");
+  const auto size = image_size(res[0], res[1]);
+  if (!size)
+    f.fail(cam, "key '" + w + ".resolution' must be two whole numbers from 1 to " +
+                    std::to_string(kMaxImageSide));
+  std::tie(c.width, c.height) = *size;
+  if (c.fu <= 0 || c.fv <= 0)
+    f.fail(cam, "key '" + w + "': focal lengths must be positive");
   if (!euroc) {
     c.T_cam_imu = matrix4(f, f.require(cam, "T_cam_imu", w + ".T_cam_imu"), w + ".T_cam_imu");
     c.timeshift_cam_imu_s = optional_number(f, cam, "timeshift_cam_imu", w, 0.0);

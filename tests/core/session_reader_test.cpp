@@ -342,6 +342,27 @@ TEST(SessionReader, YamlOfTheWrongShapeIsAnErrorNamingFileAndLine) {
   }
 }
 
+// Found by tests/fuzz (session_yaml): `resolution: [752, 4.8e123]` was cast to int
+// (undefined behaviour, UBSan's report); now an error naming the key.
+TEST(SessionReader, AResolutionOutOfRangeIsAnError) {
+  for (const char* res : {"[752, 4.8e123]", "[752.5, 480]", "[0, 480]", "[65536, 480]"}) {
+    TempDir dir;
+    write_file(dir / "cam0/data.csv", "#t,f\n1,1.png\n");
+    write_file(dir / "session.yaml",
+               minimal_yaml(std::string("cam0:\n  camera_model: pinhole\n"
+                                        "  intrinsics: [400, 400, 320, 240]\n"
+                                        "  distortion_model: none\n  resolution: ") +
+                            res + "\n  T_cam_imu: [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]\n"));
+    try {
+      open_session(dir.path());
+      ADD_FAILURE() << res << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), dir / "session.yaml");
+      EXPECT_NE(std::string(e.what()).find("cam0.resolution"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(SessionReader, NonFiniteYamlNumbersAreErrorsNamingFileLineAndKey) {
   for (const char* bad : {".nan", ".inf", "-.inf", ".NaN"}) {
     TempDir dir;

@@ -402,5 +402,13 @@ TEST(PipelineConfig, AKeyThatIsNotANameIsAnErrorNamingItsLine) {
   expect_error("origin: 47.07\n", 1, "origin");
 }
 
+// Found by tests/fuzz (session_yaml, the same code here): a resolution too large for an
+// int was cast to one (undefined behaviour, UBSan's report).
+TEST(PipelineConfig, AResolutionOutOfRangeIsAnError) {
+  for (const char* res : {"[752, 4.8e123]", "[752.5, 480]", "[0, 480]", "[65536, 480]"})
+    expect_error(std::string("calibration:\n  cam0:\n    resolution: ") + res + "\n", 3,
+                 "resolution: must be two whole numbers from 1 to 65535");
+}
+
 }  // namespace
 }  // namespace geoposed::pipeline

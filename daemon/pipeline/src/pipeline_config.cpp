@@ -9,6 +9,7 @@
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "geoposed/core/error.hpp"
 #include "geoposed/core/yaml.hpp"
@@ -149,10 +150,11 @@ CameraCalibration read_camera(const Doc& d, const YAML::Node& cam, const std::st
              have_coeffs = true;
            } else if (key == "resolution") {
              const auto r = d.numbers(v, k, 2);
-             c.width = static_cast<int>(r[0]);
-             c.height = static_cast<int>(r[1]);
-             if (c.width <= 0 || c.height <= 0 || c.width != r[0] || c.height != r[1])
-               d.fail(v, k + ": must be two positive whole numbers");
+             const auto size = image_size(r[0], r[1]);
+             if (!size)
+               d.fail(v, k + ": must be two whole numbers from 1 to " +
+                             std::to_string(kMaxImageSide));
+             std::tie(c.width, c.height) = *size;
              have_resolution = true;
            } else if (key == "T_cam_imu") {
              c.T_cam_imu = rigid4x4(d, v, k);

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <tuple>
 #include <stdexcept>
 
 #include "geoposed/core/error.hpp"
@@ -291,10 +292,11 @@ void read_cam(const Reader& r, const YAML::Node& n, CameraConfig& c) {
   r.get(n, p, "rate_hz", k.rate_hz);
   if (const YAML::Node res = n["resolution"]) {
     const auto v = r.numbers(res, "cam0.resolution", 2);
-    k.width = static_cast<int>(v[0]);
-    k.height = static_cast<int>(v[1]);
-    if (k.width < 16 || k.height < 16 || k.width > 8192 || k.height > 8192)
-      r.fail(res, "cam0.resolution", "expected [width, height] between 16 and 8192");
+    const auto size = image_size(v[0], v[1]);
+    if (!size || size->first < 16 || size->second < 16 || size->first > 8192 ||
+        size->second > 8192)
+      r.fail(res, "cam0.resolution", "expected [width, height], whole numbers from 16 to 8192");
+    std::tie(k.width, k.height) = *size;
   }
   if (const YAML::Node in = n["intrinsics"]) {
     const auto v = r.numbers(in, "cam0.intrinsics", 4);

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace geoposed {
@@ -14,6 +15,14 @@ enum class DistortionModel { kNone, kRadTan, kEquidistant };
 /// "none", "radtan", "equidistant" (and EuRoC's "radial-tangential").
 std::optional<DistortionModel> parse_distortion_model(const std::string& name);
 std::string to_string(DistortionModel model);
+
+/// The largest image side a calibration may name [px].
+inline constexpr int kMaxImageSide = 65535;
+
+/// An image resolution read from a file as two numbers (`resolution: [w, h]`): both
+/// whole and in 1..kMaxImageSide, or nullopt. (Checked before any conversion to int:
+/// casting 4.8e123 to int is undefined behaviour.)
+std::optional<std::pair<int, int>> image_size(double width, double height);
 
 /// Pinhole camera with optional distortion; extrinsics relative to the IMU (body) frame.
 /// Invariant: distortion_coeffs has 4 entries for radtan (k1 k2 p1 p2) and equidistant
