@@ -402,6 +402,13 @@ TEST(PipelineConfig, AKeyThatIsNotANameIsAnErrorNamingItsLine) {
   expect_error("origin: 47.07\n", 1, "origin");
 }
 
+// Found by tests/fuzz (config, libFuzzer): `imu: !tag` is an empty path, and the
+// loader tried to read the file "" (an InputError naming no file, no line).
+TEST(PipelineConfig, AnEmptyKalibrFileNameIsAnErrorNamingTheKey) {
+  expect_error("calibration:\n  imu: !tag\n", 2, "calibration.imu: must name a Kalibr file");
+  expect_error("calibration:\n  camchain: \"\"\n", 2, "calibration.camchain: must name");
+}
+
 // Found by tests/fuzz (session_yaml, the same code here): a resolution too large for an
 // int was cast to one (undefined behaviour, UBSan's report).
 TEST(PipelineConfig, AResolutionOutOfRangeIsAnError) {

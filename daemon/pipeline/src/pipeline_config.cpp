@@ -354,7 +354,9 @@ void read_calibration(const Doc& d, const YAML::Node& n, SessionCalibration& cal
          [&](const std::string& key, const YAML::Node& v) {
            const std::string w = "calibration." + key;
            if (key == "camchain" || key == "imu") {
-             const fs::path p = relative_to(d.file, d.as<std::string>(v, w));
+             const std::string name = d.as<std::string>(v, w);
+             if (name.empty()) d.fail(v, w + ": must name a Kalibr file");
+             const fs::path p = relative_to(d.file, name);
              const char* block = key == "camchain" ? "cam0" : "imu0";
              if (n[block])
                d.fail(v, w + ": calibration." + block + " is given too; give one of them");
