@@ -16,5 +16,7 @@ add_library(geoposed_core
 add_library(geoposed::core ALIAS geoposed_core)
 target_include_directories(geoposed_core PUBLIC include PRIVATE src)
 target_link_libraries(geoposed_core
-  PUBLIC geoposed::options Eigen3::Eigen opencv_core
-  PRIVATE GeographicLib::GeographicLib yaml-cpp fmt::fmt opencv_imgcodecs)
+  PUBLIC geoposed::options Eigen3::Eigen
+  PRIVATE GeographicLib::GeographicLib yaml-cpp fmt::fmt)
+
+add_subdirectory(images)  # geoposed::images: session camera images (OpenCV), not in core

@@ -1,6 +1,5 @@
 #include "geoposed/core/session_reader.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <utility>
 
 #include "geoposed/core/error.hpp"
@@ -274,13 +273,6 @@ std::optional<Sample> SessionReader::next() {
 }
 
 const StreamStats& SessionReader::stats(StreamId id) const { return stats_[static_cast<int>(id)]; }
-
-cv::Mat load_image(const CameraFrame& frame) {
-  if (!fs::is_regular_file(frame.image_path)) throw InputError(frame.image_path, "image missing");
-  cv::Mat image = cv::imread(frame.image_path.string(), cv::IMREAD_UNCHANGED);
-  if (image.empty()) throw InputError(frame.image_path, "not a readable image");
-  return image;
-}
 
 std::vector<GroundTruthState> read_ground_truth(const SessionLayout& layout,
                                                 std::vector<SkippedRow>* skipped) {

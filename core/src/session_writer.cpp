@@ -3,8 +3,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "geoposed/core/error.hpp"
 
 namespace geoposed {
@@ -118,14 +116,17 @@ void SessionWriter::write(const MagSample& s) {
   stream(StreamId::kMag0) << s.t_ns << ',' << vec(s.m_B) << '\n';
 }
 
-void SessionWriter::write(const CameraFrame& frame, const cv::Mat& image) {
-  std::ofstream& csv = stream(StreamId::kCam0);
-  const std::string name = std::to_string(frame.t_ns) + ".png";
-  const fs::path path = dir_ / "cam0" / "data" / name;
-  // Fast, lossless, deterministic compression settings.
-  if (!cv::imwrite(path.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 1}))
-    throw InputError(path, "cannot write image");
-  csv << frame.t_ns << ',' << name << '\n';
+namespace {
+std::string image_name(const CameraFrame& frame) { return std::to_string(frame.t_ns) + ".png"; }
+}  // namespace
+
+fs::path SessionWriter::camera_image_path(const CameraFrame& frame) {
+  stream(StreamId::kCam0);  // creates cam0/ and cam0/data/ with the first frame
+  return dir_ / "cam0" / "data" / image_name(frame);
+}
+
+void SessionWriter::write(const CameraFrame& frame) {
+  stream(StreamId::kCam0) << frame.t_ns << ',' << image_name(frame) << '\n';
 }
 
 void SessionWriter::write(const NmeaSentence& s) {

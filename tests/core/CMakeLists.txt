@@ -1,4 +1,4 @@
 geoposed_test(core_tests
   SOURCES time_test.cpp pose_test.cpp geodesy_test.cpp session_reader_test.cpp
           session_writer_test.cpp tum_test.cpp
-  LIBS geoposed::core opencv_imgcodecs)
+  LIBS geoposed::core geoposed::images)

@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 
 #include "geoposed/core/session_reader.hpp"
+#include "geoposed/images/session_images.hpp"
 #include "temp_dir.hpp"
 
 namespace geoposed {
@@ -51,7 +52,7 @@ void write_some(const std::filesystem::path& dir) {
   cv::Mat img(48, 64, CV_8UC1);
   cv::RNG rng(42);  // fixed seed: the same image both times
   rng.fill(img, cv::RNG::UNIFORM, 0, 256);
-  w.write(CameraFrame{1'010'000'000, 0, {}}, img);
+  write_frame(w, CameraFrame{1'010'000'000, 0, {}}, img);
 }
 
 TEST(SessionWriter, RoundTripsThroughTheReaderExactly) {

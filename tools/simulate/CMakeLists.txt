@@ -45,7 +45,7 @@ add_library(geoposed::simulate ALIAS geoposed_simulate)
 target_include_directories(geoposed_simulate PUBLIC include)
 target_link_libraries(geoposed_simulate
   PUBLIC geoposed::core opencv_core
-  PRIVATE geoposed::nmea
+  PRIVATE geoposed::nmea geoposed::images
   PRIVATE opencv_imgproc yaml-cpp fmt::fmt)
 
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/geoposed/scenarios

@@ -2,7 +2,7 @@ geoposed_test(simulate_tests
   SOURCES imu_test.cpp camera_test.cpp gnss_test.cpp mag_pps_test.cpp scenario_test.cpp
           determinism_test.cpp
           test_scenarios.cpp
-  LIBS geoposed::simulate geoposed::nmea geoposed::core opencv_core opencv_imgproc opencv_calib3d
+  LIBS geoposed::simulate geoposed::nmea geoposed::core geoposed::images opencv_core opencv_imgproc opencv_calib3d
        opencv_video opencv_imgcodecs)
 geoposed_test(simulate_cli_tests SOURCES simulate_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
 

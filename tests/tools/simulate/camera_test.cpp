@@ -13,6 +13,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "geoposed/core/session_reader.hpp"
+#include "geoposed/images/session_images.hpp"
 #include "geoposed/simulate/simulator.hpp"
 #include "temp_dir.hpp"
 #include "test_scenarios.hpp"

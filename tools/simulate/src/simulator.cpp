@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "geoposed/core/session_writer.hpp"
+#include "geoposed/images/session_images.hpp"
 #include "geoposed/simulate/imu_model.hpp"
 #include "geoposed/simulate/mag_model.hpp"
 #include "geoposed/simulate/rng.hpp"
@@ -175,7 +176,7 @@ SimulationResult Simulator::write(const std::filesystem::path& dir) {
       CameraFrame frame;
       frame.t_ns = host_ns(t) - shift;
       frame.sequence = static_cast<std::uint64_t>(k);
-      writer.write(frame, image);
+      write_frame(writer, frame, image);
       ++res.camera_frames;
     }
   }

@@ -6,7 +6,6 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,7 +40,7 @@ struct StreamStats {
 /// per stream, the head row and one row of lookahead are held. Rows that are malformed,
 /// whose timestamp decreases, or whose timestamp is an outlier (a single row far beyond
 /// the rows around it) are skipped and recorded; the reader never aborts for them.
-/// Images are not decoded (see load_image).
+/// Images are not decoded (geoposed::images' load_image does that).
 class SessionReader {
  public:
   struct Options {
@@ -77,10 +76,6 @@ class SessionReader {
   std::array<StreamStats, std::size(kAllStreams)> stats_{};
   std::vector<SkippedRow> skipped_;
 };
-
-/// Decodes a camera frame's image (grey or BGR, as stored). Throws InputError naming
-/// the file when it is missing or not an image.
-cv::Mat load_image(const CameraFrame& frame);
 
 /// Reads a whole ground-truth stream (e.g. for benchmarking). Skipped rows are appended
 /// to `skipped` when given.

@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <opencv2/core/mat.hpp>
 
 #include "geoposed/core/samples.hpp"
 #include "geoposed/core/session.hpp"
@@ -26,8 +25,12 @@ class SessionWriter {
 
   void write(const ImuSample& s);
   void write(const MagSample& s);
-  /// Writes cam0/data/<t_ns>.png and the data.csv row. `frame.image_path` is ignored.
-  void write(const CameraFrame& frame, const cv::Mat& image);
+  /// Where the image of `frame` goes: cam0/data/<t_ns>.png (its folder is created).
+  /// Images are written by geoposed::images (write_frame), so that core has no OpenCV.
+  std::filesystem::path camera_image_path(const CameraFrame& frame);
+  /// Writes the cam0/data.csv row of a frame whose image is at camera_image_path(frame).
+  /// `frame.image_path` is ignored.
+  void write(const CameraFrame& frame);
   void write(const NmeaSentence& s);
   void write(const PpsEdge& s);
   void write(const GroundTruthState& s);
