@@ -8,6 +8,7 @@
 #include "geoposed/core/error.hpp"
 
 #include "geoposed/core/session_writer.hpp"
+#include "geoposed/images/session_images.hpp"
 #include "geoposed/simulate/imu_model.hpp"
 #include "geoposed/simulate/mag_model.hpp"
 #include "geoposed/simulate/rng.hpp"
@@ -187,7 +188,7 @@ SimulationResult Simulator::write(const std::filesystem::path& dir) {
       CameraFrame frame;
       frame.t_ns = host_ns(t) - shift;
       frame.sequence = static_cast<std::uint64_t>(k);
-      writer.write(frame, image);
+      write_frame(writer, frame, image);
       if (options_.on_progress) options_.on_progress("cam0", t);
       ++res.camera_frames;
     }

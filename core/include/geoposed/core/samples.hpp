@@ -32,7 +32,7 @@ struct MagSample {
 };
 
 /// A camera frame. The image is referenced by path and decoded only on demand
-/// (see session_reader.hpp: load_image), so streaming a session does not hold images.
+/// (geoposed::images: load_image), so streaming a session does not hold images.
 struct CameraFrame {
   TimestampNs t_ns = 0;        ///< middle of exposure, host clock, before timeshift_cam_imu
   std::uint64_t sequence = 0;  ///< 0-based index within the stream
