@@ -1,14 +1,18 @@
 # systemd units, sysusers entry and the example configuration (docs/service.md).
 set(GEOPOSED_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
   "where unit files are installed, relative to the prefix (or absolute)")
-install(FILES geoposed.service geoposed.socket DESTINATION ${GEOPOSED_SYSTEMD_UNIT_DIR})
-install(FILES geoposed.sysusers DESTINATION lib/sysusers.d RENAME geoposed.conf)
-# /etc/geoposed when configured with CMAKE_INSTALL_PREFIX=/usr (as for the .deb; the
-# units name /usr/bin/geoposed and /etc/geoposed/geoposed.yaml). Follows the prefix
-# unless given with -DGEOPOSED_CONFIG_DIR=DIR.
+# /etc/geoposed when configured with CMAKE_INSTALL_PREFIX=/usr (as for the .deb).
+# Follows the prefix unless given with -DGEOPOSED_CONFIG_DIR=DIR.
 if(NOT DEFINED GEOPOSED_CONFIG_DIR)
   set(GEOPOSED_CONFIG_DIR "${CMAKE_INSTALL_FULL_SYSCONFDIR}/geoposed")
   set(GEOPOSED_CONFIG_DIR "${GEOPOSED_CONFIG_DIR}" PARENT_SCOPE)  # Packaging.cmake: conffiles
 endif()
+# The units name the installed executable, configuration and documentation, so they
+# follow the prefix (/usr/bin/geoposed and /etc/geoposed/geoposed.yaml for the .deb).
+foreach(unit geoposed.service geoposed.socket)
+  configure_file(${unit}.in ${CMAKE_CURRENT_BINARY_DIR}/${unit} @ONLY)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/${unit} DESTINATION ${GEOPOSED_SYSTEMD_UNIT_DIR})
+endforeach()
+install(FILES geoposed.sysusers DESTINATION lib/sysusers.d RENAME geoposed.conf)
 install(FILES geoposed.yaml DESTINATION ${GEOPOSED_CONFIG_DIR})
 install(FILES geoposed.yaml DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)

@@ -30,6 +30,14 @@ TEST(CliConventions, UnknownSubcommandIsNamedAsGitDoes) {
   EXPECT_EQ(r.err,
             "geoposed: 'inf' is not a geoposed session command. See 'geoposed session --help'.\n");
 
+  // An unknown option before the subcommand is named, not reported as a missing subcommand.
+  r = run({GEOPOSED_BINARY, "--bogus"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "geoposed: unknown option '--bogus'. See 'geoposed --help'.\n");
+  r = run({GEOPOSED_BINARY, "session", "--bogus=1", "info"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "geoposed: unknown option '--bogus'. See 'geoposed session --help'.\n");
+
   r = run({GEOPOSECTL_BINARY, "--socket", "/nonexistent", "wach"});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err, "geoposectl: 'wach' is not a geoposectl command. See 'geoposectl --help'.\n");

@@ -48,10 +48,17 @@ std::optional<std::string> unknown_subcommand(const CLI::App& app, int argc,
     if (arg[0] == '-') {
       if (arg == "--") break;
       // An option of this level: skip its value when it takes one and has no '='.
-      if (arg.find('=') == std::string::npos) {
-        const CLI::Option* o = level->get_option_no_throw(arg);
-        if (o && o->get_type_size_min() > 0 && i + 1 < argc) ++i;
+      // One it does not have is named here: CLI11 would first complain that a
+      // subcommand is missing ("geoposed --bogus"), which hides the real mistake.
+      const std::size_t eq = arg.find('=');
+      const std::string name = arg.substr(0, eq);
+      const bool long_option = name.rfind("--", 0) == 0;
+      const CLI::Option* o = level->get_option_no_throw(name);
+      if (!o && (long_option || name.size() == 2)) {
+        const std::string path = command_path(*level);
+        return "unknown option '" + name + "'. See '" + path + " --help'.";
       }
+      if (o && eq == std::string::npos && o->get_type_size_min() > 0 && i + 1 < argc) ++i;
       continue;
     }
     const CLI::App* next = nullptr;

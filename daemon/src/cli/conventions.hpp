@@ -24,7 +24,8 @@ std::string command_path(const CLI::App& app);
 /// the message to print, as git does:
 ///   geoposed: 'foo' is not a geoposed command. See 'geoposed --help'.
 /// Only levels that have subcommands are checked, up to the first token that is not an
-/// option and not one of their subcommands' names.
+/// option and not one of their subcommands' names. An option such a level does not have
+/// is named too ("unknown option '--bogus'. See 'geoposed --help'.").
 std::optional<std::string> unknown_subcommand(const CLI::App& app, int argc,
                                               const char* const* argv);
 

@@ -1,5 +1,6 @@
-// systemd/geoposed.service and geoposed.socket: `systemd-analyze verify` is clean and
-// `systemd-analyze security --offline=yes` rates the service 1.5 or lower.
+// systemd/geoposed.service and geoposed.socket, as configured for the install prefix:
+// `systemd-analyze verify` is clean and `systemd-analyze security --offline=yes` rates
+// the service 1.5 or lower; ExecStart names the installed executable.
 
 #include <gtest/gtest.h>
 
@@ -17,7 +18,7 @@ TEST(SystemdUnits, VerifyIsClean) {
   // verify wants ExecStart's binary to exist: check a copy pointing at the built one.
   testing::TempDir dir;
   std::string service = testing::read_file(kUnits + "/geoposed.service");
-  const std::string installed = "/usr/bin/geoposed";
+  const std::string installed = GEOPOSED_INSTALLED_BINARY;
   const auto at = service.find(installed);
   ASSERT_NE(at, std::string::npos);
   service.replace(at, installed.size(), GEOPOSED_BINARY);
