@@ -1,0 +1,107 @@
+#pragma once
+// Bundle adjustment in Ceres: camera poses T_W_C and points p_W in the world frame W
+// (ENU at the origin, metres), refined against image observations and the metric,
+// geo-registered anchors that make the map's scale and placement GNSS's: antenna
+// positions from GNSS fixes, relative-motion priors between keyframes from the fused
+// IMU track, and absolute pose priors. Each residual is one type in its own file under
+// geoposed/slam/residuals/ (with its Jacobian tested against finite differences).
+//
+// A plain function over a plain problem: no threads, no I/O; one Ceres thread, so the
+// same problem gives the same result. Poses are parameterised as (q_WC, p_WC) with
+// Ceres' quaternion manifold; fixed keyframes and fixed points are held constant (gauge
+// and sliding-window boundary).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "geoposed/core/pose.hpp"
+
+namespace geoposed::slam {
+
+/// A camera pose to adjust (a keyframe).
+struct BaKeyframe {
+  std::uint64_t id = 0;
+  Pose T_W_C;
+  bool fixed = false;
+};
+
+/// A point to adjust.
+struct BaPoint {
+  std::uint64_t id = 0;
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  bool fixed = false;
+};
+
+/// Keyframe `keyframe_id` sees point `point_id` at undistorted normalised image-plane
+/// coordinates `xy` (x/z, y/z in C), with standard deviation `sigma` in those units
+/// (pixels / focal length).
+struct BaObservation {
+  std::uint64_t keyframe_id = 0;
+  std::uint64_t point_id = 0;
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+  double sigma = 1.0 / 500.0;
+};
+
+/// A GNSS fix as an anchor of keyframe `keyframe_id`: the antenna, at `p_C_antenna` in
+/// the camera frame (the lever arm p_imu_antenna carried through T_C_B), was at
+/// `p_W_antenna` with covariance `cov_W` (the fix's, from GST or DOPs). Robust loss.
+struct BaGnssAnchor {
+  std::uint64_t keyframe_id = 0;
+  Eigen::Vector3d p_W_antenna = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_C_antenna = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d cov_W = Eigen::Matrix3d::Identity();
+};
+
+/// The motion between two keyframes as the fused IMU track saw it: T_Ca_Cb, with the
+/// covariance of [dp (in Ca), dtheta (in Cb)] where T_true = T_meas * Exp([dp, dtheta]).
+struct BaRelativePose {
+  std::uint64_t keyframe_a = 0;
+  std::uint64_t keyframe_b = 0;
+  Pose T_Ca_Cb;
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
+};
+
+/// An absolute prior on one keyframe's pose T_W_C, covariance of [dp (in W), dtheta (in C)]
+/// (PoseEstimate's convention: q_true = q * Exp(dtheta), p_true = p + dp).
+struct BaPosePrior {
+  std::uint64_t keyframe_id = 0;
+  Pose T_W_C;
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
+};
+
+struct BaProblem {
+  std::vector<BaKeyframe> keyframes;
+  std::vector<BaPoint> points;
+  std::vector<BaObservation> observations;
+  std::vector<BaGnssAnchor> gnss_anchors;
+  std::vector<BaRelativePose> relative_poses;
+  std::vector<BaPosePrior> pose_priors;
+};
+
+struct BaOptions {
+  int max_iterations = 10;
+  /// Huber loss on reprojection residuals, in standard deviations.
+  double reprojection_huber = 2.0;
+  /// Robust loss on GNSS anchors, in standard deviations (Cauchy: multipath).
+  double gnss_cauchy = 3.0;
+  /// After solving: observations whose error exceeds this many sigmas are reported.
+  double outlier_sigmas = 3.0;
+};
+
+struct BaReport {
+  bool converged = false;
+  int iterations = 0;
+  double initial_cost = 0;
+  double final_cost = 0;
+  double reprojection_rms_sigma = 0;  ///< RMS reprojection error after, in sigmas
+  /// Indices into problem.observations whose error after solving exceeds outlier_sigmas.
+  std::vector<int> outlier_observations;
+};
+
+/// Adjusts the non-fixed keyframes and points of `problem` in place. Throws
+/// std::invalid_argument when an observation or prior names an unknown keyframe/point.
+BaReport bundle_adjust(BaProblem& problem, const BaOptions& options = {});
+
+}  // namespace geoposed::slam
