@@ -18,6 +18,7 @@ enum class PoseSource : int {
   kFilter = 0,    ///< the real-time error-state EKF (IMU + GNSS + magnetometer)
   kKeyframe = 1,  ///< a bundle-adjusted keyframe pose (may be revised later)
   kGnss = 2,      ///< a raw GNSS fix (antenna position, no orientation)
+  kSlam = 3,      ///< a visual SLAM camera pose of one frame (tracked against the map)
 };
 
 /// The pose T_W_X of frame X in the world frame W (ENU at the session origin), with

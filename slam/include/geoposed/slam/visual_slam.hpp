@@ -28,10 +28,12 @@
 #include "geoposed/core/gnss_fix.hpp"
 #include "geoposed/core/pose_estimate.hpp"
 #include "geoposed/core/time.hpp"
+#include "geoposed/slam/feature_tracker.hpp"
+#include "geoposed/slam/slam_map.hpp"
+#include "geoposed/slam/visual_slam_config.hpp"
 
 namespace geoposed::slam {
 
-struct VisualSlamConfig;  // visual_slam_config.hpp
 
 /// One camera frame for SLAM.
 struct SlamFrame {
@@ -60,6 +62,104 @@ struct SlamFrameResult {
   std::optional<PoseEstimate> camera;
   bool keyframe = false;                 ///< this frame became a keyframe
   std::vector<KeyframeUpdate> keyframes; ///< keyframes refined while processing this frame
+};
+
+
+/// A GNSS fix as SLAM uses it: the antenna position in W (ENU at the session origin)
+/// with its covariance [m^2].
+struct SlamGnssFix {
+  TimestampNs t_ns = 0;
+  Eigen::Vector3d p_W_antenna = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d cov_W = Eigen::Matrix3d::Identity();
+};
+
+/// Wall time spent per part [s] (for summary.json; not part of the results).
+struct SlamTimings {
+  double front_end_s = 0;  ///< feature tracking
+  double tracking_s = 0;   ///< initialisation and P3P
+  double local_ba_s = 0;   ///< triangulation, local BA, culling
+  double global_ba_s = 0;  ///< finish() and map resets
+};
+
+struct SlamStats {
+  std::uint64_t frames = 0;
+  std::uint64_t frames_tracked = 0;     ///< frames with a SLAM pose
+  std::uint64_t frames_unusable = 0;    ///< empty, blank or wrong-size images
+  std::uint64_t frames_without_prior = 0;
+  std::uint64_t keyframes = 0;          ///< created, all maps
+  std::uint64_t maps = 0;               ///< initialised maps (1 + resets that re-initialised)
+  std::uint64_t tracking_losses = 0;    ///< tracking -> lost transitions
+  std::uint64_t recoveries = 0;         ///< tracking again after a loss (a new map)
+  std::uint64_t map_resets = 0;
+  std::uint64_t gate_rejections = 0;    ///< poses that disagreed with the prior
+  std::uint64_t points_culled = 0;
+  std::uint64_t local_bas = 0;
+  std::uint64_t global_bas = 0;
+  SlamTimings timings;
+};
+
+/// The SLAM object (see the top of this file). Frames must come in time order.
+class VisualSlam {
+ public:
+  /// `camera`: the cam0 calibration (its T_cam_imu is T_C_B); `p_imu_antenna`: the
+  /// GNSS lever arm in B. Throws std::invalid_argument when the camera is unusable.
+  VisualSlam(const CameraCalibration& camera, const Eigen::Vector3d& p_imu_antenna,
+             VisualSlamConfig config = {});
+
+  /// One frame (image + the filter's camera pose prior).
+  SlamFrameResult process(const SlamFrame& frame);
+  /// A GNSS fix (may come late: after frames of later times).
+  void add_gnss(const SlamGnssFix& fix);
+  /// End of input: a global bundle adjustment over the current map; the keyframes it moved.
+  std::vector<KeyframeUpdate> finish();
+
+  TrackingState state() const { return state_; }
+  const SlamStats& stats() const { return stats_; }
+  /// Every keyframe of every map so far (retired maps and the current one), by time:
+  /// their latest poses.
+  std::vector<KeyframeUpdate> all_keyframes() const;
+  /// Every map point of every map (retired maps' points as they were at the reset).
+  std::vector<Eigen::Vector3d> all_points() const;
+  const SlamMap& map() const { return map_; }
+
+ private:
+  void reset_map(std::vector<KeyframeUpdate>& updates);
+  void start_initialisation(const TrackedFrame& tracked, const SlamFrame& frame);
+  bool try_initialise(const TrackedFrame& tracked, const SlamFrame& frame,
+                      SlamFrameResult& result);
+  /// P3P against the map; the map points that were outliers go to `outliers`.
+  std::optional<Pose> track(const TrackedFrame& tracked, std::vector<std::uint64_t>& outliers,
+                            int& inliers);
+  void add_keyframe(const TrackedFrame& tracked, const SlamFrame& frame, const Pose& T_W_C,
+                    SlamFrameResult& result);
+  void triangulate_new_points(std::uint64_t keyframe_id);
+  /// BA over the last `window` keyframes (all when window <= 0); appends the updates.
+  void bundle_adjust_window(int window, const BaOptions& options,
+                            std::vector<KeyframeUpdate>& updates);
+  void attach_gnss_anchors();
+  Eigen::Matrix<double, 6, 6> prior_covariance(const PoseEstimate& prior) const;
+  bool passes_gate(const Pose& T_W_C, const PoseEstimate& prior) const;
+  RansacConfig ransac() const;
+  std::map<std::uint64_t, Eigen::Vector3d> bearings_of(const TrackedFrame& tracked) const;
+
+  VisualSlamConfig config_;
+  FeatureTracker tracker_;
+  Pose T_C_B_;
+  Eigen::Vector3d p_C_antenna_;
+  double focal_px_;
+
+  TrackingState state_ = TrackingState::kNotInitialised;
+  SlamMap map_;
+  std::optional<Keyframe> init_keyframe_;  ///< the first keyframe while initialising
+  std::uint64_t next_keyframe_id_ = 0;
+  int lost_in_row_ = 0;
+  bool was_lost_ = false;
+  std::optional<Pose> last_prior_T_W_C_;  ///< previous frame's prior (rotation prediction)
+  int last_keyframe_tracked_ = 0;
+  std::vector<SlamGnssFix> gnss_;  ///< by time; old ones pruned
+  std::vector<KeyframeUpdate> retired_keyframes_;
+  std::vector<Eigen::Vector3d> retired_points_;
+  SlamStats stats_;
 };
 
 }  // namespace geoposed::slam

@@ -1,0 +1,64 @@
+#pragma once
+// VisualSlamConfig: every threshold of VisualSlam (initialisation, tracking, keyframes,
+// bundle adjustment, how much the filter's priors are trusted), with the defaults the
+// tests and benchmarks use. Angles in radians, times in ns, distances in metres.
+
+#include <Eigen/Core>
+
+#include "geoposed/core/time.hpp"
+#include "geoposed/slam/bundle_adjuster.hpp"
+#include "geoposed/slam/feature_tracker.hpp"
+#include "geoposed/slam/geometry.hpp"
+#include "geoposed/slam/keyframe_policy.hpp"
+
+namespace geoposed::slam {
+
+struct VisualSlamConfig {
+  FeatureTrackerConfig tracker;
+  KeyframePolicyConfig keyframes;
+  TriangulationConfig triangulation;
+  BaOptions local_ba;
+  BaOptions global_ba{.max_iterations = 20};
+
+  /// RANSAC thresholds in pixels (converted with the camera's focal length).
+  double ransac_threshold_px = 2.0;
+  int ransac_max_iterations = 200;
+  std::uint64_t ransac_seed = 1;
+  /// Image-measurement standard deviation [px] for bundle adjustment.
+  double pixel_sigma = 1.0;
+
+  // Initialisation.
+  double init_min_parallax_rad = 2.5 * 3.14159265358979 / 180.0;  ///< median, rotation-compensated
+  int init_min_features = 40;   ///< features common to both keyframes
+  int init_min_points = 30;     ///< triangulated points for a map
+  DurationNs init_max_span_ns = 3 * kNanosecondsPerSecond;  ///< older first keyframe: restart
+
+  // Tracking.
+  int min_tracking_inliers = 15;  ///< fewer: the frame is lost
+  int reset_after_lost = 10;      ///< this many lost frames in a row: a new map
+  /// Gate against the prior: a pose whose position (orientation) differs from the
+  /// prior's by more than gate_sigmas sigma plus the margin is rejected.
+  double gate_sigmas = 5.0;
+  double gate_margin_m = 0.5;
+  double gate_margin_rad = 3.0 * 3.14159265358979 / 180.0;
+
+  // Bundle adjustment.
+  int local_window = 8;  ///< keyframes adjusted by local BA; older ones are fixed
+  /// A GNSS fix anchors a keyframe when it is at most this far from the keyframe's time.
+  DurationNs gnss_anchor_max_dt_ns = 50'000'000;
+  /// Points whose reprojection error after BA exceeds this [px] lose that observation.
+  double cull_error_px = 3.0;
+
+  /// Uncertainty of a prior without a covariance (the filter's camera poses have none):
+  /// standard deviations of position [m] and orientation [rad].
+  double prior_sigma_m = 0.5;
+  double prior_sigma_rad = 2.0 * 3.14159265358979 / 180.0;
+  /// Relative-pose prior between consecutive keyframes (the filter's motion between
+  /// them): sigma = floor + rate * dt.
+  double relative_sigma_m_floor = 0.02;
+  double relative_sigma_m_per_s = 0.10;
+  double relative_sigma_rad_floor = 0.2 * 3.14159265358979 / 180.0;
+  double relative_sigma_rad_per_s = 0.5 * 3.14159265358979 / 180.0;
+};
+
+}  // namespace geoposed::slam
