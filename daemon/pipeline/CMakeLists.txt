@@ -8,9 +8,10 @@ add_library(geoposed_pipeline
   src/pipeline_config.cpp
   src/live.cpp
   src/status.cpp
+  src/slam_stage.cpp
 )
 add_library(geoposed::pipeline ALIAS geoposed_pipeline)
 target_include_directories(geoposed_pipeline PUBLIC include)
 target_link_libraries(geoposed_pipeline
   PUBLIC geoposed::core geoposed::nmea geoposed::fusion Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt yaml-cpp)
+  PRIVATE geoposed::slam geoposed::images nlohmann_json::nlohmann_json fmt::fmt yaml-cpp)

@@ -36,6 +36,8 @@ const char* source_name(v1::Source s) {
       return "keyframe";
     case v1::SOURCE_GNSS:
       return "gnss";
+    case v1::SOURCE_SLAM:
+      return "slam";
     default:
       return "unknown";
   }

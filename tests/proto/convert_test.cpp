@@ -47,6 +47,19 @@ TEST(Convert, PoseWithoutCovarianceOrUtcLeavesThemOut) {
   EXPECT_FALSE(m.has_v_w());
 }
 
+TEST(Convert, SlamCameraPoseKeepsItsSource) {
+  const EnuFrame world(Geodetic{48.0, 11.0, 500.0});
+  PoseEstimate e;
+  e.frame = PoseFrame::kCamera;
+  e.source = PoseSource::kSlam;
+  const v1::Pose m = to_message(e, world);
+  EXPECT_EQ(m.source(), v1::SOURCE_SLAM);
+  EXPECT_EQ(m.frame(), v1::FRAME_CAMERA);
+  const PoseEstimate back = from_message(m);
+  EXPECT_EQ(back.source, PoseSource::kSlam);
+  EXPECT_EQ(back.frame, PoseFrame::kCamera);
+}
+
 TEST(Convert, GnssFixRoundTripsOptionalFields) {
   GnssFix f;
   f.t_ns = 5;

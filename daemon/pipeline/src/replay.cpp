@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <atomic>
+#include <iomanip>
+#include <memory>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -14,6 +16,7 @@
 #include "geoposed/pipeline/fanout_sink.hpp"
 #include "geoposed/pipeline/pacer.hpp"
 #include "geoposed/pipeline/replay_outputs.hpp"
+#include "geoposed/pipeline/slam_stage.hpp"
 
 namespace geoposed::pipeline {
 namespace {
@@ -76,6 +79,48 @@ class ReplaySource {
   TimestampNs last_ = 0;
 };
 
+/// Hands SLAM's outputs to several sinks, in order.
+class SlamFanout : public SlamSink {
+ public:
+  std::vector<SlamSink*> sinks;
+  void on_slam_frame(const CameraFrame& f, const PoseEstimate& filter_camera,
+                     const std::optional<PoseEstimate>& slam_camera) override {
+    for (SlamSink* s : sinks) s->on_slam_frame(f, filter_camera, slam_camera);
+  }
+  void on_keyframe(const PoseEstimate& kf) override {
+    for (SlamSink* s : sinks) s->on_keyframe(kf);
+  }
+};
+
+/// The fusion stage's outputs that SLAM uses (camera frames with the filter's camera
+/// pose, GNSS fixes with a position), handed on as SlamInputs in production order.
+class SlamFeed : public PoseSink {
+ public:
+  explicit SlamFeed(std::function<void(SlamInput)> deliver) : deliver_(std::move(deliver)) {}
+  void on_filter_pose(const PoseEstimate&, const fusion::FilterState&) override {}
+  void on_camera_pose(const CameraFrame& frame, const PoseEstimate& camera) override {
+    deliver_(SlamFrameInput{frame, camera});
+  }
+  void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W) override {
+    if (p_W) deliver_(SlamGnssInput{fix.t_ns, *p_W, fix.cov_enu});
+  }
+
+ private:
+  std::function<void(SlamInput)> deliver_;
+};
+
+/// map.ply: the map points in W as an ASCII PLY point cloud (fixed notation, mm and below:
+/// byte-identical for identical maps).
+void write_ply(const std::filesystem::path& file, const std::vector<Eigen::Vector3d>& points) {
+  std::ofstream out(file, std::ios::binary);
+  out << "ply\nformat ascii 1.0\ncomment geoposed SLAM map points p_W (W = ENU at the origin, m)\n"
+      << "element vertex " << points.size() << "\nproperty double x\nproperty double y\n"
+      << "property double z\nend_header\n";
+  for (const Eigen::Vector3d& p : points) out << fmt::format("{:.6f} {:.6f} {:.6f}\n", p.x(), p.y(), p.z());
+  out.close();
+  if (!out) throw InputError(file, "write failed");
+}
+
 nlohmann::ordered_json counters_json(const fusion::EstimatorCounters& c) {
   const auto upd = [](const fusion::UpdateCounters& u) {
     return nlohmann::ordered_json{{"accepted", u.accepted},
@@ -121,13 +166,47 @@ ReplayResult run_replay(const ReplayOptions& options) {
   config.pose_at_imu = options.pose_at_imu;
   config.pose_rate_hz = options.pose_rate_hz;
 
+  // SLAM, unless --no-slam or the session cannot have it (no usable cam0: said why).
+  SlamFanout slam_fanout;
+  std::unique_ptr<SlamStage> slam;
+  std::string slam_note = "disabled (--no-slam)";
+  if (options.slam) {
+    try {
+      slam = std::make_unique<SlamStage>(config.calibration, slam_fanout, options.warn);
+    } catch (const std::invalid_argument& e) {
+      slam_note = std::string("not run: ") + e.what();
+      if (options.warn) options.warn("SLAM " + slam_note + "; running fusion only");
+    }
+  }
+
   // The result files are written as the replay goes (opened now: a bad --out fails
   // before any work is done).
   std::optional<ReplayOutputs> outputs;
-  if (options.out) outputs.emplace(*options.out, output_reorder_window_ns(config));
-  // The publishers first (latency), the result files (order does not matter to them) last.
+  if (options.out) outputs.emplace(*options.out, output_reorder_window_ns(config), slam != nullptr);
+  slam_fanout.sinks.assign(options.extra_slam_sinks.begin(), options.extra_slam_sinks.end());
+  if (outputs) slam_fanout.sinks.push_back(&*outputs);
+
+  // SLAM's input: on its own thread behind a queue (push: nothing dropped), or inline.
+  std::optional<BoundedQueue<SlamInput>> slam_queue;
+  if (slam && !options.sequential) slam_queue.emplace(options.slam_queue_capacity);
+  double slam_busy_s = 0;
+  const auto run_slam = [&](const SlamInput& in) {
+    const auto t0 = Clock::now();
+    slam->process(in);
+    slam_busy_s += seconds_since(t0);
+  };
+  SlamFeed feed([&](SlamInput in) {
+    if (slam_queue)
+      slam_queue->push(std::move(in));  // false only once SLAM failed (its error is rethrown)
+    else
+      run_slam(in);
+  });
+
+  // The publishers first (latency), the result files (order does not matter to them),
+  // then SLAM's feed.
   std::vector<PoseSink*> sinks(options.extra_sinks.begin(), options.extra_sinks.end());
   if (outputs) sinks.push_back(&*outputs);
+  if (slam) sinks.push_back(&feed);
   FanoutSink fanout(sinks);
   FusionStage stage(config, fanout);
   // Reading stops on options.stop, or when the fusion side failed (a pacing wait must
@@ -153,6 +232,24 @@ ReplayResult run_replay(const ReplayOptions& options) {
     return s;
   };
 
+  std::exception_ptr slam_error;
+  std::thread slam_thread;
+  if (slam_queue)
+    slam_thread = std::thread([&] {
+      try {
+        while (auto in = slam_queue->pop()) run_slam(*in);
+      } catch (...) {
+        slam_error = std::current_exception();
+        fusion_failed.store(true);
+      }
+      slam_queue->close();
+    });
+  const auto stop_slam_thread = [&] {
+    if (slam_queue) slam_queue->close();
+    if (slam_thread.joinable()) slam_thread.join();
+  };
+
+  try {
   if (options.sequential) {
     while (auto s = next()) fuse(*s);
   } else {
@@ -184,6 +281,17 @@ ReplayResult run_replay(const ReplayOptions& options) {
     if (options.status) options.status->update(status_of(stage));
     fusion_busy_s += seconds_since(t0);
   }
+  } catch (...) {
+    stop_slam_thread();
+    throw;
+  }
+  stop_slam_thread();  // drains what is queued
+  if (slam_error) std::rethrow_exception(slam_error);
+  if (slam) {
+    const auto t0 = Clock::now();
+    slam->finish();  // the global bundle adjustment
+    slam_busy_s += seconds_since(t0);
+  }
 
   ReplayResult result;
   result.stats = stage.stats();
@@ -206,6 +314,11 @@ ReplayResult run_replay(const ReplayOptions& options) {
   }
   result.pacing_gaps_skipped = source.pacing_gaps_skipped();
   result.timings = {{"read", source.busy_s()}, {"fusion", fusion_busy_s}, {"write", write_s}};
+  if (slam) {
+    result.timings.push_back({"slam", slam_busy_s});
+    result.slam_ran = true;
+    result.slam = slam->stats();
+  }
   result.wall_time_s = seconds_since(wall_start);
 
   nlohmann::ordered_json j;
@@ -224,11 +337,39 @@ ReplayResult run_replay(const ReplayOptions& options) {
   j["speed"] = options.speed > 0 && std::isfinite(options.speed)
                    ? nlohmann::ordered_json(options.speed)
                    : nlohmann::ordered_json("max");
-  j["slam"] = options.slam ? "requested, not available: the SLAM back end is not implemented yet"
-                           : "disabled (--no-slam)";
+  const std::vector<StampedPose> keyframes =
+      slam ? slam->keyframes() : std::vector<StampedPose>{};
+  if (slam) {
+    const SlamStageStats& s = result.slam;
+    nlohmann::ordered_json skipped_images = nlohmann::ordered_json::object();
+    for (const auto& [reason, n] : s.images_skipped) skipped_images[reason] = n;
+    j["slam"] = {{"frames", s.frames},
+                 {"frames_tracked", s.frames_tracked},
+                 {"camera_rows_slam", outputs ? outputs->camera_rows_from_slam() : 0},
+                 {"camera_rows_filter",
+                  outputs ? outputs->camera_rows() - outputs->camera_rows_from_slam() : 0},
+                 {"keyframes", keyframes.size()},
+                 {"map_points", s.map_points},
+                 {"maps", s.maps},
+                 {"tracking_losses", s.tracking_losses},
+                 {"recoveries", s.recoveries},
+                 {"map_resets", s.map_resets},
+                 {"gate_rejections", s.gate_rejections},
+                 {"gnss_fixes", s.gnss_fixes},
+                 {"images_skipped", skipped_images},
+                 {"loop_closures", 0},
+                 {"timings_s",
+                  {{"image_load", s.timings.image_load_s},
+                   {"front_end", s.timings.front_end_s},
+                   {"tracking", s.timings.tracking_s},
+                   {"local_ba", s.timings.local_ba_s},
+                   {"global_ba", s.timings.global_ba_s}}}};
+  } else {
+    j["slam"] = slam_note;
+  }
   j["frames_processed"] = result.stats.frames_posed;
   j["frames_seen"] = result.stats.frames;
-  j["keyframes"] = 0;
+  j["keyframes"] = keyframes.size();
   j["imu_samples"] = result.stats.imu_samples;
   j["imu_before_origin"] = result.stats.imu_before_origin;
   j["mag_samples"] = result.stats.mag_samples;
@@ -258,9 +399,14 @@ ReplayResult run_replay(const ReplayOptions& options) {
   j["skipped_rows"] = skipped;
   result.summary_json = j.dump(2) + "\n";
   if (options.out) {
-    // No SLAM back end yet: keyframes.tum is written, with a comment saying why it is empty.
-    write_tum(*options.out / "keyframes.tum", {},
-              "geoposed keyframes: T_W_C; none: the SLAM back end is not implemented yet");
+    if (slam) {
+      write_tum(*options.out / "keyframes.tum", keyframes,
+                "geoposed keyframes: T_W_C (W = ENU at the origin), final (after the global "
+                "bundle adjustment)");
+      write_ply(*options.out / "map.ply", slam->map_points());
+    } else {
+      write_tum(*options.out / "keyframes.tum", {}, "geoposed keyframes: T_W_C; none: SLAM " + slam_note);
+    }
     std::ofstream summary(*options.out / "summary.json", std::ios::binary);
     summary << result.summary_json;
     if (!summary) throw InputError(*options.out / "summary.json", "write failed");

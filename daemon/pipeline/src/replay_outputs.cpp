@@ -26,13 +26,15 @@ void write_tum_row(std::ofstream& out, TimestampNs t, const Pose& pose) {
 }
 }  // namespace
 
-ReplayOutputs::ReplayOutputs(const fs::path& dir, DurationNs reorder_window)
+ReplayOutputs::ReplayOutputs(const fs::path& dir, DurationNs reorder_window,
+                             bool camera_from_slam)
     : filter_(reorder_window,
               [this](TimestampNs t, const FilterRow& r) { write_filter_row(t, r); }),
       camera_(reorder_window,
               [this](TimestampNs t, const Pose& p) { write_tum_row(camera_tum_.out, t, p); }),
       gnss_(reorder_window,
-            [this](TimestampNs t, const Pose& p) { write_tum_row(gnss_tum_.out, t, p); }) {
+            [this](TimestampNs t, const Pose& p) { write_tum_row(gnss_tum_.out, t, p); }),
+      camera_from_slam_(camera_from_slam) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir, "cannot create output directory: " + ec.message());
@@ -48,7 +50,12 @@ ReplayOutputs::ReplayOutputs(const fs::path& dir, DurationNs reorder_window)
   filter_state_.out << "#timestamp [ns],v_WB_x,v_WB_y,v_WB_z,b_g_x,b_g_y,b_g_z,b_a_x,b_a_y,b_a_z\n";
   camera_tum_.open(dir / "camera.tum");
   write_tum_header(camera_tum_.out,
-                   "geoposed camera: T_W_C (W = ENU at the origin), at t_cam + timeshift_cam_imu");
+                   camera_from_slam
+                       ? "geoposed camera: T_W_C (W = ENU at the origin), at t_cam + "
+                         "timeshift_cam_imu; SLAM's pose where it tracked the frame, else the "
+                         "filter's"
+                       : "geoposed camera: T_W_C (W = ENU at the origin), at t_cam + "
+                         "timeshift_cam_imu");
   gnss_tum_.open(dir / "gnss.tum");
   write_tum_header(gnss_tum_.out,
                    "geoposed GNSS fixes: antenna position in W, identity orientation");
@@ -61,8 +68,19 @@ void ReplayOutputs::on_filter_pose(const PoseEstimate& body, const fusion::Filte
 
 void ReplayOutputs::on_camera_pose(const CameraFrame& frame, const PoseEstimate& camera) {
   (void)frame;
+  if (camera_from_slam_) return;
   camera_.push(camera.t_ns, Pose{camera.q_WX, camera.p_WX});
   ++camera_rows_;
+  camera_tum_.check();
+}
+
+void ReplayOutputs::on_slam_frame(const CameraFrame& frame, const PoseEstimate& filter_camera,
+                                  const std::optional<PoseEstimate>& slam_camera) {
+  (void)frame;
+  const PoseEstimate& c = slam_camera ? *slam_camera : filter_camera;
+  camera_.push(c.t_ns, Pose{c.q_WX, c.p_WX});
+  ++camera_rows_;
+  if (slam_camera) ++camera_slam_rows_;
   camera_tum_.check();
 }
 

@@ -129,9 +129,6 @@ int run_replay_command(const ReplayArgs& a) {
                    "(or service.socket/service.gpsd in --config)\n";
       return 2;
     }
-    if (o.slam)
-      std::cerr << "geoposed replay: note: the SLAM back end is not implemented yet; "
-                   "running fusion only (as with --no-slam)\n";
     service::configure_logging(log_level);  // stderr (or the journal): stdout is the summary
     // SIGTERM / SIGINT / SIGHUP / SIGQUIT: stop reading (also while pacing), process what
     // was read, write the results, close the sockets (a second signal kills as usual).
@@ -170,6 +167,7 @@ int run_replay_command(const ReplayArgs& a) {
       publishing = std::make_unique<PublishingSink>(
           *publisher, notifier, layout.metadata.origin ? layout.metadata.origin : o.config_origin);
       o.extra_sinks.push_back(publishing.get());
+      o.extra_slam_sinks.push_back(publishing.get());
       notifier.status("replaying " + a.session);
       o.status = &status_board;
       status = std::make_unique<app::PeriodicStatus>(

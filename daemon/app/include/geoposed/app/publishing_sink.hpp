@@ -3,15 +3,20 @@
 // endpoint), plus systemd progress notifications. Called on the fusion thread; the
 // publisher never blocks it (see docs/service.md).
 //
+// With SLAM it is a SlamSink too (called on the SLAM thread): CAMERA_POSE messages of
+// source SLAM for the frames SLAM tracked, beside the filter's camera poses, and
+// KEYFRAME messages with rising revisions.
+//
 // Invariant: the body poses it publishes have strictly increasing times.
 
 #include "geoposed/pipeline/fusion_stage.hpp"
+#include "geoposed/pipeline/slam_stage.hpp"
 #include "geoposed/service/notifier.hpp"
 #include "geoposed/service/publisher.hpp"
 
 namespace geoposed {
 
-class PublishingSink : public pipeline::PoseSink {
+class PublishingSink : public pipeline::PoseSink, public pipeline::SlamSink {
  public:
   PublishingSink(service::Publisher& publisher, service::Notifier& notifier,
                  std::optional<Geodetic> origin)
@@ -32,6 +37,11 @@ class PublishingSink : public pipeline::PoseSink {
   void on_camera_pose(const CameraFrame&, const PoseEstimate& camera) override {
     publisher_.publish(camera);
   }
+  void on_slam_frame(const CameraFrame&, const PoseEstimate&,
+                     const std::optional<PoseEstimate>& slam_camera) override {
+    if (slam_camera) publisher_.publish(*slam_camera);
+  }
+  void on_keyframe(const PoseEstimate& keyframe) override { publisher_.publish(keyframe); }
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>&) override {
     if (!origin_known_ && fix.has_position()) {
       publisher_.set_origin(fix.position);  // the pipeline's rule: the first valid fix

@@ -3,6 +3,8 @@
 //
 //   reader thread:  SessionReader (merged time order) -> Pacer(--speed) -> queue
 //   fusion thread:  queue -> FusionStage -> sinks (result files, publishers)
+//   slam thread:    (frame, filter camera pose) and GNSS fixes -> BoundedQueue<SlamInput>
+//                   -> SlamStage -> slam sinks (camera.tum, publishers); not with --no-slam
 //
 // The queue applies back-pressure (push waits), so nothing is dropped, and the fusion
 // stage sees the reader's order exactly: outputs do not depend on --speed or on thread
@@ -20,6 +22,7 @@
 
 #include "geoposed/pipeline/fusion_stage.hpp"
 #include "geoposed/pipeline/pipeline_config.hpp"
+#include "geoposed/pipeline/slam_stage.hpp"
 #include "geoposed/pipeline/status.hpp"
 
 namespace geoposed::pipeline {
@@ -37,6 +40,10 @@ struct ReplayOptions {
   SessionCalibration config_calibration;
   std::optional<Geodetic> config_origin;
   std::vector<PoseSink*> extra_sinks;  ///< e.g. the socket publisher; called on the fusion thread
+  /// SLAM's outputs (SLAM camera poses, keyframe revisions), e.g. the socket publisher;
+  /// called on the SLAM thread (the fusion thread with `sequential`).
+  std::vector<SlamSink*> extra_slam_sinks;
+  std::size_t slam_queue_capacity = 64;  ///< frames and fixes waiting for SLAM
   bool pose_at_imu = false;            ///< FusionStageConfig::pose_at_imu
   double pose_rate_hz = 0;             ///< FusionStageConfig::pose_rate_hz
   /// Called on the reader thread with each sample just before it enters the queue (after
@@ -75,6 +82,8 @@ struct ReplayResult {
   /// Result rows that came later than ReplayOutputs' window (written out of time order).
   std::uint64_t output_rows_late = 0;
   std::vector<StageTiming> timings;
+  bool slam_ran = false;
+  SlamStageStats slam;
   std::string summary_json;  ///< what summary.json holds
 };
 

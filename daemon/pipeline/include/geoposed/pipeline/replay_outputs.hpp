@@ -8,6 +8,11 @@
 // row waits until it is `reorder_window` behind the newest row of its file. Every file is
 // time-ordered (equal times in production order), byte for byte what sorting all rows at
 // the end gives, while memory holds one window of rows, not the session.
+//
+// With SLAM (`camera_from_slam`), camera.tum comes from the SlamStage instead (it is a
+// SlamSink too): each frame's SLAM pose where SLAM tracked it, the filter's elsewhere.
+// Then on_camera_pose writes nothing, and on_slam_frame may be called on another thread
+// than the PoseSink calls (it touches only camera.tum's buffer).
 
 #include <filesystem>
 #include <fstream>
@@ -15,18 +20,23 @@
 
 #include "geoposed/pipeline/fusion_stage.hpp"
 #include "geoposed/pipeline/reorder_buffer.hpp"
+#include "geoposed/pipeline/slam_stage.hpp"
 
 namespace geoposed::pipeline {
 
-class ReplayOutputs : public PoseSink {
+class ReplayOutputs : public PoseSink, public SlamSink {
  public:
   /// Creates `dir` if needed and opens the files below it. `reorder_window`: how late a
   /// row may come (output_reorder_window_ns). Throws InputError on failure.
-  ReplayOutputs(const std::filesystem::path& dir, DurationNs reorder_window);
+  ReplayOutputs(const std::filesystem::path& dir, DurationNs reorder_window,
+                bool camera_from_slam = false);
 
   void on_filter_pose(const PoseEstimate& body, const fusion::FilterState& state) override;
   void on_camera_pose(const CameraFrame& frame, const PoseEstimate& camera) override;
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W_antenna) override;
+  void on_slam_frame(const CameraFrame& frame, const PoseEstimate& filter_camera,
+                     const std::optional<PoseEstimate>& slam_camera) override;
+  void on_keyframe(const PoseEstimate&) override {}  // keyframes.tum: the final ones, at the end
 
   /// End of input: writes the rows still held and closes the files. Throws InputError
   /// when a write failed.
@@ -34,6 +44,7 @@ class ReplayOutputs : public PoseSink {
 
   std::size_t filter_rows() const { return filter_rows_; }
   std::size_t camera_rows() const { return camera_rows_; }
+  std::size_t camera_rows_from_slam() const { return camera_slam_rows_; }
   std::size_t gnss_rows() const { return gnss_rows_; }
   /// Rows that came later than the window (written out of time order), all files.
   std::uint64_t late_rows() const;
@@ -57,7 +68,8 @@ class ReplayOutputs : public PoseSink {
   File filter_tum_, filter_cov_, filter_state_, camera_tum_, gnss_tum_;
   ReorderBuffer<FilterRow> filter_;
   ReorderBuffer<Pose> camera_, gnss_;
-  std::size_t filter_rows_ = 0, camera_rows_ = 0, gnss_rows_ = 0;
+  bool camera_from_slam_ = false;
+  std::size_t filter_rows_ = 0, camera_rows_ = 0, gnss_rows_ = 0, camera_slam_rows_ = 0;
   std::string line_;  // scratch
 };
 

@@ -1,0 +1,106 @@
+#pragma once
+// SlamStage: visual SLAM in the pipeline. Fed what FusionStage reports (each camera frame
+// with the filter's camera pose T_W_C, and GNSS fixes), it loads the frame's image and
+// runs slam::VisualSlam, then reports each frame's SLAM pose (or none) and each keyframe
+// pose (re)estimate to a SlamSink.
+//
+// Images that are missing, unreadable or of another size than cam0's calibration are
+// skipped: counted by reason and named in a warning (the first few per reason), never an
+// error; SLAM sees an empty image (a gap). A plain single-threaded object: the replay runs
+// it on its own thread behind a BoundedQueue<SlamInput> (push: nothing dropped) or, with
+// --sequential, on the fusion thread; the same inputs in the same order give the same
+// outputs. The SLAM headers (and OpenCV) stay out of this header.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "geoposed/core/calibration.hpp"
+#include "geoposed/core/pose.hpp"
+#include "geoposed/core/pose_estimate.hpp"
+#include "geoposed/core/samples.hpp"
+
+namespace geoposed::pipeline {
+
+/// A camera frame and the filter's camera pose at its exposure (PoseSink::on_camera_pose).
+struct SlamFrameInput {
+  CameraFrame frame;
+  PoseEstimate camera;
+};
+/// A GNSS fix with a position: the antenna in W and its covariance [m^2] when known.
+struct SlamGnssInput {
+  TimestampNs t_ns = 0;
+  Eigen::Vector3d p_W_antenna = Eigen::Vector3d::Zero();
+  std::optional<Eigen::Matrix3d> cov_W;
+};
+using SlamInput = std::variant<SlamFrameInput, SlamGnssInput>;
+
+/// Receives SlamStage's outputs, in order, on the thread that runs the stage.
+class SlamSink {
+ public:
+  virtual ~SlamSink() = default;
+  /// Every frame given to the stage: the filter's camera pose and, when SLAM tracked
+  /// the frame, its own (PoseSource::kSlam).
+  virtual void on_slam_frame(const CameraFrame& frame, const PoseEstimate& filter_camera,
+                             const std::optional<PoseEstimate>& slam_camera) = 0;
+  /// A keyframe pose T_W_C (PoseSource::kKeyframe, PoseFrame::kCamera) with its id and a
+  /// revision that rises each time the keyframe is re-estimated.
+  virtual void on_keyframe(const PoseEstimate& keyframe) = 0;
+};
+
+struct SlamStageTimings {
+  double image_load_s = 0;
+  double front_end_s = 0;
+  double tracking_s = 0;
+  double local_ba_s = 0;
+  double global_ba_s = 0;
+};
+
+/// What the stage did, for summary.json's "slam".
+struct SlamStageStats {
+  std::uint64_t frames = 0;
+  std::uint64_t frames_tracked = 0;  ///< with a SLAM pose (camera.tum from SLAM)
+  std::uint64_t frames_filter = 0;   ///< without (camera.tum from the filter)
+  std::uint64_t keyframes = 0;
+  std::uint64_t map_points = 0;      ///< all maps, after finish()
+  std::uint64_t maps = 0;
+  std::uint64_t tracking_losses = 0;
+  std::uint64_t recoveries = 0;
+  std::uint64_t map_resets = 0;
+  std::uint64_t gate_rejections = 0;
+  std::uint64_t gnss_fixes = 0;
+  std::map<std::string, std::uint64_t> images_skipped;  ///< missing, unreadable, wrong_size
+  SlamStageTimings timings;
+};
+
+class SlamStage {
+ public:
+  /// Throws std::invalid_argument when the calibration has no usable cam0 (say why).
+  SlamStage(const SessionCalibration& calibration, SlamSink& sink,
+            std::function<void(const std::string&)> warn = {});
+  ~SlamStage();
+  SlamStage(const SlamStage&) = delete;
+  SlamStage& operator=(const SlamStage&) = delete;
+
+  void process(const SlamInput& input);
+  /// End of input: the global bundle adjustment; its keyframe updates go to the sink.
+  void finish();
+
+  SlamStageStats stats() const;
+  /// The final keyframe poses T_W_C of every map, by time (after finish()).
+  std::vector<StampedPose> keyframes() const;
+  /// The map points p_W of every map.
+  std::vector<Eigen::Vector3d> map_points() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace geoposed::pipeline

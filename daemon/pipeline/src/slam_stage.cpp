@@ -1,0 +1,158 @@
+#include "geoposed/pipeline/slam_stage.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <filesystem>
+#include <stdexcept>
+
+#include "geoposed/core/error.hpp"
+#include "geoposed/images/session_images.hpp"
+#include "geoposed/slam/visual_slam.hpp"
+
+namespace geoposed::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+/// Skipped images named one by one per reason (all are counted).
+constexpr std::uint64_t kSkipsReported = 10;
+/// The antenna position sigma [m] of a fix without a covariance.
+constexpr double kDefaultGnssSigmaM = 5.0;
+
+const CameraCalibration& usable_camera(const SessionCalibration& c) {
+  if (!c.cam0) throw std::invalid_argument("SLAM needs a cam0 calibration; the session has none");
+  return *c.cam0;
+}
+
+}  // namespace
+
+struct SlamStage::Impl {
+  Impl(const SessionCalibration& calibration, SlamSink& s,
+       std::function<void(const std::string&)> w)
+      : camera(usable_camera(calibration)),
+        slam(camera, calibration.gnss0 ? calibration.gnss0->p_imu_antenna : Eigen::Vector3d::Zero()),
+        sink(s),
+        warn(std::move(w)) {}
+
+  CameraCalibration camera;
+  slam::VisualSlam slam;
+  SlamSink& sink;
+  std::function<void(const std::string&)> warn;
+  SlamStageStats stats;
+
+  void skip(const CameraFrame& frame, const std::string& reason, const std::string& detail) {
+    const std::uint64_t n = ++stats.images_skipped[reason];
+    if (warn && n <= kSkipsReported)
+      warn(fmt::format("image of frame {} skipped ({}): {}{}", frame.sequence, reason, detail,
+                       n == kSkipsReported ? "; further ones are counted, not reported" : ""));
+  }
+
+  cv::Mat load(const CameraFrame& frame) {
+    const auto t0 = Clock::now();
+    cv::Mat image;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(frame.image_path, ec)) {
+      skip(frame, "missing", frame.image_path.string() + ": no such file");
+    } else {
+      try {
+        image = load_image(frame);
+        if (image.cols != camera.width || image.rows != camera.height) {
+          skip(frame, "wrong_size",
+               fmt::format("{}: {}x{}, cam0 is {}x{}", frame.image_path.string(), image.cols,
+                           image.rows, camera.width, camera.height));
+          image = cv::Mat();
+        }
+      } catch (const std::exception& e) {  // InputError naming the file; never a crash
+        skip(frame, "unreadable", e.what());
+        image = cv::Mat();
+      }
+    }
+    stats.timings.image_load_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    return image;
+  }
+
+  void publish(const std::vector<slam::KeyframeUpdate>& updates) {
+    for (const slam::KeyframeUpdate& u : updates) {
+      PoseEstimate kf;
+      kf.t_ns = u.t_ns;
+      kf.frame = PoseFrame::kCamera;
+      kf.source = PoseSource::kKeyframe;
+      kf.p_WX = u.T_W_C.p;
+      kf.q_WX = u.T_W_C.q;
+      kf.keyframe_id = u.keyframe_id;
+      kf.revision = u.revision;
+      kf.initialised = true;
+      sink.on_keyframe(kf);
+    }
+  }
+
+  void on_frame(const SlamFrameInput& in) {
+    ++stats.frames;
+    slam::SlamFrame f;
+    f.t_ns = in.camera.t_ns;
+    f.sequence = in.frame.sequence;
+    f.image = load(in.frame);
+    f.prior = in.camera;
+    const slam::SlamFrameResult r = slam.process(f);
+    if (r.camera)
+      ++stats.frames_tracked;
+    else
+      ++stats.frames_filter;
+    sink.on_slam_frame(in.frame, in.camera, r.camera);
+    publish(r.keyframes);
+  }
+
+  void on_gnss(const SlamGnssInput& in) {
+    ++stats.gnss_fixes;
+    slam::SlamGnssFix fix;
+    fix.t_ns = in.t_ns;
+    fix.p_W_antenna = in.p_W_antenna;
+    fix.cov_W = in.cov_W ? *in.cov_W
+                         : Eigen::Matrix3d(Eigen::Matrix3d::Identity() * kDefaultGnssSigmaM *
+                                           kDefaultGnssSigmaM);
+    slam.add_gnss(fix);
+  }
+};
+
+SlamStage::SlamStage(const SessionCalibration& calibration, SlamSink& sink,
+                     std::function<void(const std::string&)> warn)
+    : impl_(std::make_unique<Impl>(calibration, sink, std::move(warn))) {}
+
+SlamStage::~SlamStage() = default;
+
+void SlamStage::process(const SlamInput& input) {
+  if (const auto* f = std::get_if<SlamFrameInput>(&input))
+    impl_->on_frame(*f);
+  else
+    impl_->on_gnss(std::get<SlamGnssInput>(input));
+}
+
+void SlamStage::finish() { impl_->publish(impl_->slam.finish()); }
+
+SlamStageStats SlamStage::stats() const {
+  SlamStageStats s = impl_->stats;
+  const slam::SlamStats& v = impl_->slam.stats();
+  s.keyframes = v.keyframes;
+  s.map_points = impl_->slam.all_points().size();
+  s.maps = v.maps;
+  s.tracking_losses = v.tracking_losses;
+  s.recoveries = v.recoveries;
+  s.map_resets = v.map_resets;
+  s.gate_rejections = v.gate_rejections;
+  s.timings.front_end_s = v.timings.front_end_s;
+  s.timings.tracking_s = v.timings.tracking_s;
+  s.timings.local_ba_s = v.timings.local_ba_s;
+  s.timings.global_ba_s = v.timings.global_ba_s;
+  return s;
+}
+
+std::vector<StampedPose> SlamStage::keyframes() const {
+  std::vector<StampedPose> out;
+  for (const slam::KeyframeUpdate& u : impl_->slam.all_keyframes())
+    out.push_back(StampedPose{u.t_ns, u.T_W_C});
+  return out;
+}
+
+std::vector<Eigen::Vector3d> SlamStage::map_points() const { return impl_->slam.all_points(); }
+
+}  // namespace geoposed::pipeline
