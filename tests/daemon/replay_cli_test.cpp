@@ -77,6 +77,85 @@ class ReplayCli : public ::testing::Test {
 };
 testing::TempDir* ReplayCli::dir_ = nullptr;
 
+/// Rows of an ASCII PLY file after its header.
+std::size_t ply_vertices(const std::string& text) {
+  const auto end = text.find("end_header\n");
+  if (end == std::string::npos) return 0;
+  return static_cast<std::size_t>(
+      std::count(text.begin() + static_cast<long>(end + 11), text.end(), '\n'));
+}
+
+TEST_F(ReplayCli, WithSlamWritesKeyframesMapAndTheSlamSummary) {
+  testing::TempDir out;
+  const auto r = run({GEOPOSED_BINARY, "replay", session(), "--out", out.path().string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json s = json::parse(read_file(out / "summary.json"));
+  ASSERT_TRUE(s["slam"].is_object()) << s.dump(2);
+  const json& slam = s["slam"];
+  EXPECT_GT(slam["frames_tracked"].get<int>(), 0) << slam.dump(2);
+  EXPECT_GT(slam["keyframes"].get<int>(), 2);
+  EXPECT_EQ(s["keyframes"], slam["keyframes"]);
+  EXPECT_EQ(slam["loop_closures"], 0);
+  for (const char* t : {"front_end", "tracking", "local_ba", "global_ba"})
+    EXPECT_TRUE(slam["timings_s"].contains(t)) << t;
+  const auto keyframes = read_tum(out / "keyframes.tum");
+  EXPECT_EQ(keyframes.size(), slam["keyframes"].get<std::size_t>());
+  const std::string ply = read_file(out / "map.ply");
+  EXPECT_EQ(ply.rfind("ply\nformat ascii 1.0\n", 0), 0u);
+  EXPECT_EQ(ply_vertices(ply), slam["map_points"].get<std::size_t>());
+  EXPECT_GT(ply_vertices(ply), 30u);
+  // camera.tum: one row per posed frame, SLAM's where it tracked, the filter's elsewhere.
+  EXPECT_EQ(read_tum(out / "camera.tum").size(), s["frames_processed"].get<std::size_t>());
+  EXPECT_EQ(slam["camera_rows_slam"].get<std::size_t>() +
+                slam["camera_rows_filter"].get<std::size_t>(),
+            s["frames_processed"].get<std::size_t>());
+  EXPECT_EQ(slam["camera_rows_slam"], slam["frames_tracked"]);
+}
+
+TEST_F(ReplayCli, WithSlamSameFilesWhateverThreadsOrSpeed) {
+  testing::TempDir a, b, c;
+  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", a.path().string()}).exit_code, 0);
+  ASSERT_EQ(
+      run({GEOPOSED_BINARY, "replay", session(), "--out", b.path().string(), "--sequential"})
+          .exit_code,
+      0);
+  ASSERT_EQ(run({GEOPOSED_BINARY, "replay", session(), "--out", c.path().string(), "--speed",
+                 "50"})
+                .exit_code,
+            0);
+  for (const char* f : {"filter.tum", "camera.tum", "keyframes.tum", "map.ply", "gnss.tum"}) {
+    const std::string ref = read_file(a / f);
+    EXPECT_FALSE(ref.empty()) << f;
+    EXPECT_TRUE(ref == read_file(b / f)) << f << " differs between threaded and sequential";
+    EXPECT_TRUE(ref == read_file(c / f)) << f << " differs with --speed 50";
+  }
+}
+
+TEST_F(ReplayCli, WithSlamMissingAndCorruptImagesAreSkippedCountedAndNamed) {
+  testing::TempDir dir;
+  const auto sim = run({GEOPOSED_BINARY, "simulate", "--out", (dir / "s").string(), "--scenario",
+                        "smoke", "--seed", "3", "--duration", "8"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  std::vector<std::filesystem::path> pngs;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "s" / "cam0" / "data"))
+    pngs.push_back(e.path());
+  std::sort(pngs.begin(), pngs.end());
+  ASSERT_GT(pngs.size(), 70u);
+  // Late enough that the filter is initialised (only posed frames go to SLAM).
+  const std::filesystem::path missing = pngs[55], corrupt = pngs[65];
+  std::filesystem::remove(missing);
+  testing::write_file(corrupt, "\x89PNG\r\n\x1a\n not really a png");
+  const auto r = run({GEOPOSED_BINARY, "replay", (dir / "s").string(), "--out", (dir / "o").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json s = json::parse(read_file(dir / "o" / "summary.json"));
+  const json& skipped = s["slam"]["images_skipped"];
+  EXPECT_EQ(skipped["missing"], 1) << skipped.dump();
+  EXPECT_EQ(skipped["unreadable"], 1) << skipped.dump();
+  EXPECT_NE(r.err.find(missing.filename().string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(corrupt.filename().string()), std::string::npos) << r.err;
+  EXPECT_EQ(read_tum(dir / "o" / "camera.tum").size(), s["frames_processed"].get<std::size_t>());
+}
+
 TEST_F(ReplayCli, WritesTheContractFilesWithSummary) {
   testing::TempDir out;
   const auto r =
