@@ -13,7 +13,8 @@ target_include_directories(geoposed_test_support PUBLIC support)
 target_link_libraries(geoposed_test_support PUBLIC geoposed::options GTest::gtest)
 target_compile_definitions(geoposed_test_support PUBLIC
   GEOPOSED_BINARY="$<TARGET_FILE:geoposed>"
-  GEOPOSECTL_BINARY="$<TARGET_FILE:geoposectl>")
+  GEOPOSECTL_BINARY="$<TARGET_FILE:geoposectl>"
+  GEOPOSED_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
 add_dependencies(geoposed_test_support geoposed geoposectl)
 
 # One folder per module, mirroring the source tree.

@@ -9,6 +9,8 @@
 //
 // Invariant: the calibration it was made from was valid (finite positive focal lengths,
 // a positive resolution, the coefficient count of its model); the constructor checks.
+// project() is the inverse of bearing() inside the image (to < 1e-3 px); it refuses rays
+// beyond the radius where the lens polynomial stops being one-to-one.
 
 #include <Eigen/Core>
 #include <optional>
@@ -29,7 +31,8 @@ class CameraModel {
   double focal_px() const;
   const CameraCalibration& calibration() const;
 
-  /// The undistorted, unit-norm bearing vector in C of a (distorted) pixel.
+  /// The undistorted, unit-norm bearing vector in C of a (distorted) pixel. For an
+  /// equidistant (fisheye) lens whose corners see beyond 90 degrees, z < 0 there.
   Eigen::Vector3d bearing(const Eigen::Vector2d& pixel) const;
   /// bearing() of many pixels at once (one OpenCV call; same results).
   std::vector<Eigen::Vector3d> bearings(const std::vector<Eigen::Vector2d>& pixels) const;
@@ -38,11 +41,14 @@ class CameraModel {
   /// it is behind the camera or outside the image (with `margin_px` inside the border).
   std::optional<Eigen::Vector2d> project(const Eigen::Vector3d& p_C, double margin_px = 0) const;
 
-  /// True when the pixel lies inside the image, `margin_px` from the border.
+  /// True when the pixel lies inside the image, `margin_px` from the border: its
+  /// coordinates in [margin, width - 1 - margin] x [margin, height - 1 - margin].
   bool in_image(const Eigen::Vector2d& pixel, double margin_px = 0) const;
 
  private:
   CameraCalibration calibration_;
+  double max_radius_ = 0;  ///< normalised radius (x/z, y/z) up to which projection is 1:1
+  double max_theta_ = 0;   ///< equidistant: angle from the axis up to which it is 1:1 [rad]
 };
 
 }  // namespace geoposed::slam

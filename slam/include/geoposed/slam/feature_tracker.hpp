@@ -68,9 +68,15 @@ class FeatureTracker {
   const CameraModel& camera() const;
 
  private:
+  /// Tops the grid cells up with new corners (goodFeaturesToTrack per cell, masked
+  /// around `features`), appending them with fresh ids.
+  void detect(const cv::Mat& grey, std::vector<Feature>& features);
+
   CameraModel camera_;
   FeatureTrackerConfig config_;
+  double min_distance_px_ = 0;  ///< config's min_distance_px scaled to this resolution
   cv::Mat previous_grey_;
+  std::vector<cv::Mat> previous_pyramid_;  ///< of previous_grey_ (built once per frame)
   std::vector<Feature> previous_;
   std::uint64_t next_id_ = 1;
 };

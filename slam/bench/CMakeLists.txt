@@ -1,0 +1,8 @@
+# Google Benchmark microbenchmarks of SLAM (figures: docs/BENCHMARKS.md).
+
+# front end (slam-frontend): FeatureTracker::track per frame on real and rendered frames
+add_executable(geoposed_slam_frontend_bench frontend_bench.cpp)
+target_link_libraries(geoposed_slam_frontend_bench PRIVATE geoposed::slam geoposed::images
+  benchmark::benchmark)
+target_compile_definitions(geoposed_slam_frontend_bench PRIVATE
+  GEOPOSED_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
