@@ -1,7 +1,8 @@
 // Per-frame cost of the visual front end: FeatureTracker::track (grey conversion, pyramid,
 // KLT forward and backward, grid detection, bearings) over a session's frames in order,
 // with the default configuration (200 features). Each iteration is one frame, timed on
-// its own (manual time), so the counters give the mean, p99 and max per frame.
+// its own (manual time), so the counters give the mean, p99 and max per frame, in wall
+// time and in process CPU time (cpu_*: what a loaded shared machine does not inflate).
 //
 // Frames: the real EuRoC clip of the shared data folder (752x480) and, when
 // GEOPOSED_BENCH_SESSION names a session directory (e.g. one written by
@@ -13,6 +14,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
+#include <string>
 #include <filesystem>
 #include <opencv2/core/mat.hpp>
 #include <variant>
@@ -52,13 +55,20 @@ Frames read_frames(const std::filesystem::path& dir, std::size_t max_frames = 30
   return out;
 }
 
+/// CPU time of the whole process (all threads, OpenCV's included) [s].
+double process_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 void track_frames(benchmark::State& state, const Frames& frames) {
   if (frames.images.empty()) {
     state.SkipWithError("no frames (see the comment at the top of frontend_bench.cpp)");
     return;
   }
   slam::FeatureTracker tracker{slam::CameraModel(frames.cam0)};
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   std::size_t i = 0;
   std::size_t features = 0;
   for (auto _ : state) {
@@ -66,9 +76,11 @@ void track_frames(benchmark::State& state, const Frames& frames) {
       i = 0;
       tracker.reset();
     }
+    const double cpu_start = process_cpu_s();
     const auto start = std::chrono::steady_clock::now();
     const auto tracked = tracker.track(frames.t_ns[i], frames.images[i]);
     const auto stop = std::chrono::steady_clock::now();
+    cpu_ms.push_back((process_cpu_s() - cpu_start) * 1e3);
     benchmark::DoNotOptimize(tracked.features.data());
     features += tracked.features.size();
     const double seconds = std::chrono::duration<double>(stop - start).count();
@@ -76,12 +88,16 @@ void track_frames(benchmark::State& state, const Frames& frames) {
     ms.push_back(seconds * 1e3);
     ++i;
   }
-  std::sort(ms.begin(), ms.end());
-  double sum = 0;
-  for (const double v : ms) sum += v;
-  state.counters["mean_ms"] = sum / double(ms.size());
-  state.counters["p99_ms"] = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
-  state.counters["max_ms"] = ms.back();
+  const auto summarise = [&](std::vector<double>& v, const std::string& name) {
+    std::sort(v.begin(), v.end());
+    double sum = 0;
+    for (const double x : v) sum += x;
+    state.counters[name + "mean_ms"] = sum / double(v.size());
+    state.counters[name + "p99_ms"] = v[std::min(v.size() - 1, v.size() * 99 / 100)];
+    state.counters[name + "max_ms"] = v.back();
+  };
+  summarise(ms, "");
+  summarise(cpu_ms, "cpu_");
   state.counters["features"] = double(features) / double(ms.size());
 }
 

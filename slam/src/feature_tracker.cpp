@@ -45,7 +45,6 @@ FeatureTracker::FeatureTracker(CameraModel camera, FeatureTrackerConfig config)
 const CameraModel& FeatureTracker::camera() const { return camera_; }
 
 void FeatureTracker::reset() {
-  previous_grey_.release();
   previous_pyramid_.clear();
   previous_.clear();
 }
@@ -69,7 +68,8 @@ TrackedFrame FeatureTracker::track(TimestampNs t_ns, const cv::Mat& image,
   }
 
   const cv::Size window(config_.klt_window_px, config_.klt_window_px);
-  std::vector<cv::Mat> pyramid;
+  // Into the buffers of the frame before the previous one (no allocation per frame).
+  std::vector<cv::Mat>& pyramid = scratch_pyramid_;
   cv::buildOpticalFlowPyramid(grey, pyramid, window, config_.pyramid_levels);
 
   std::vector<Feature> features;
@@ -130,8 +130,7 @@ TrackedFrame FeatureTracker::track(TimestampNs t_ns, const cv::Mat& image,
 
   out.features = features;
   previous_ = std::move(features);
-  previous_grey_ = grey;
-  previous_pyramid_ = std::move(pyramid);
+  std::swap(previous_pyramid_, scratch_pyramid_);
   return out;
 }
 

@@ -132,11 +132,11 @@ TEST(FeatureTracker, EurocTracksAgreeWithTheGroundTruthMotion) {
     ASSERT_GE(errors.size(), 30u) << "frames " << a << ", " << a + 10;
     all.insert(all.end(), errors.begin(), errors.end());
   }
-  // Within one pixel (the ground truth's own accuracy, camera-IMU calibration and the
-  // parallax of a hovering MAV are all below that).
-  const double one_px = 1.0 / CameraModel(s.cam0).focal_px();
-  EXPECT_LT(median(all), one_px) << "median " << median(all) * CameraModel(s.cam0).focal_px()
-                                 << " px over " << all.size();
+  // Within half a pixel (0.24 px when written): the ground truth's own accuracy, the
+  // camera-IMU calibration and the parallax of a hovering MAV are all below that.
+  const double half_px = 0.5 / CameraModel(s.cam0).focal_px();
+  EXPECT_LT(median(all), half_px) << "median " << median(all) * CameraModel(s.cam0).focal_px()
+                                  << " px over " << all.size();
 }
 
 TEST(FeatureTracker, TracksRenderedFramesOnTheEpipolarGeometry) {
@@ -153,9 +153,10 @@ TEST(FeatureTracker, TracksRenderedFramesOnTheEpipolarGeometry) {
     ASSERT_GE(errors.size(), 30u) << "frames " << a << ", " << a + 1;
     all.insert(all.end(), errors.begin(), errors.end());
   }
-  const double half_px = 0.5 / camera.focal_px();
-  EXPECT_LT(median(all), half_px) << "median " << median(all) * camera.focal_px() << " px over "
-                                  << all.size();
+  // Exact truth, rendered images: a fifth of a pixel (0.04 px when written).
+  const double fifth_px = 0.2 / camera.focal_px();
+  EXPECT_LT(median(all), fifth_px) << "median " << median(all) * camera.focal_px() << " px over "
+                                   << all.size();
 }
 
 TEST(FeatureTracker, IdsAreNeverReused) {

@@ -75,8 +75,8 @@ class FeatureTracker {
   CameraModel camera_;
   FeatureTrackerConfig config_;
   double min_distance_px_ = 0;  ///< config's min_distance_px scaled to this resolution
-  cv::Mat previous_grey_;
-  std::vector<cv::Mat> previous_pyramid_;  ///< of previous_grey_ (built once per frame)
+  std::vector<cv::Mat> previous_pyramid_;  ///< of the previous frame (built once per frame)
+  std::vector<cv::Mat> scratch_pyramid_;   ///< buffers the next frame's pyramid reuses
   std::vector<Feature> previous_;
   std::uint64_t next_id_ = 1;
 };
