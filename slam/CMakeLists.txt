@@ -1,8 +1,10 @@
-# geoposed::slam: the visual SLAM back end (issue 12). See docs/slam.md.
+# geoposed::slam: keyframe monocular SLAM anchored to GNSS (issue 12). See docs/slam.md.
+# Each part lists its own sources (one per line) and private dependencies.
 add_library(geoposed_slam STATIC
   # front end (slam-frontend)
   src/camera_model.cpp
   src/feature_tracker.cpp
+  src/geometry.cpp  # slam-geometry: OpenGV RANSAC wrappers, triangulation
   # slam-system: VisualSlam, its map and keyframe policy
   src/visual_slam.cpp
   src/slam_map.cpp
@@ -11,8 +13,10 @@ add_library(geoposed_slam STATIC
 add_library(geoposed::slam ALIAS geoposed_slam)
 target_include_directories(geoposed_slam PUBLIC include)
 target_link_libraries(geoposed_slam
-  PUBLIC geoposed::core opencv_core Eigen3::Eigen
-  PRIVATE opencv_imgproc opencv_video opencv_calib3d)  # front end
+  PUBLIC geoposed::core geoposed::options opencv_core Eigen3::Eigen
+  PRIVATE opencv_imgproc opencv_video opencv_calib3d  # front end
+  PRIVATE opengv  # slam-geometry
+)
 
 if(GEOPOSED_BUILD_BENCHMARKS)
   add_subdirectory(bench)

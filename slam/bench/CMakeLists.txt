@@ -6,3 +6,6 @@ target_link_libraries(geoposed_slam_frontend_bench PRIVATE geoposed::slam geopos
   benchmark::benchmark)
 target_compile_definitions(geoposed_slam_frontend_bench PRIVATE
   GEOPOSED_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+
+add_executable(geoposed_geometry_bench geometry_bench.cpp)  # slam-geometry
+target_link_libraries(geoposed_geometry_bench PRIVATE geoposed::slam benchmark::benchmark)
