@@ -88,20 +88,37 @@ struct BaOptions {
   double gnss_cauchy = 3.0;
   /// After solving: observations whose error exceeds this many sigmas are reported.
   double outlier_sigmas = 3.0;
+  /// When the first solve leaves outliers, solve once more without them (their Huber
+  /// pull gone); they are still reported. Costs one more (warm-started) solve.
+  bool resolve_without_outliers = true;
+  /// Linear solver: DENSE_SCHUR up to this many adjusted keyframes, SPARSE_SCHUR above.
+  int dense_schur_max_keyframes = 40;
 };
 
+/// Costs are Ceres' (0.5 * sum of robustified squared residuals, all residual types).
 struct BaReport {
-  bool converged = false;
-  int iterations = 0;
-  double initial_cost = 0;
-  double final_cost = 0;
-  double reprojection_rms_sigma = 0;  ///< RMS reprojection error after, in sigmas
-  /// Indices into problem.observations whose error after solving exceeds outlier_sigmas.
+  bool converged = false;  ///< the last solve met a Ceres convergence tolerance
+  int iterations = 0;      ///< over all solves
+  double initial_cost = 0;  ///< before the first solve, every residual
+  double final_cost = 0;    ///< after the last solve, without the observations it dropped
+  /// RMS reprojection error after, in sigmas per image axis (sqrt(sum |r|^2 / 2n)), over
+  /// the observations not reported as outliers; _all over every observation in front of
+  /// its camera.
+  double reprojection_rms_sigma = 0;
+  double reprojection_rms_sigma_all = 0;
+  /// Indices into problem.observations (ascending) whose error |r| after solving exceeds
+  /// outlier_sigmas, whose point is not in front of its camera (before or after), or
+  /// that the second solve (resolve_without_outliers) left out.
   std::vector<int> outlier_observations;
 };
 
-/// Adjusts the non-fixed keyframes and points of `problem` in place. Throws
-/// std::invalid_argument when an observation or prior names an unknown keyframe/point.
+/// Adjusts the non-fixed keyframes and points of `problem` in place (quaternions are
+/// normalised on the way). Keyframes and points no residual touches are left as they
+/// are. The gauge is the caller's: fix keyframes, or give GNSS anchors / pose priors.
+/// Throws std::invalid_argument naming the item (e.g. "observations[3]") when an
+/// observation or prior names an unknown keyframe/point, an id is repeated, a value is
+/// not finite, a sigma is not positive or a covariance is not symmetric positive
+/// definite, or an option is out of range; `problem` is then unchanged.
 BaReport bundle_adjust(BaProblem& problem, const BaOptions& options = {});
 
 }  // namespace geoposed::slam
