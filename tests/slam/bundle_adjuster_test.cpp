@@ -83,6 +83,21 @@ TEST(BundleAdjust, PerturbedPosesAndPointsReturnToTheTruthWithTwoFixedKeyframes)
   EXPECT_EQ(problem.keyframes[5].T_W_C.q.coeffs(), truth.keyframes[5].T_W_C.q.coeffs());
 }
 
+TEST(BundleAdjust, SparseSchurReachesTheSameSolution) {
+  const BaProblem truth = make_scene(10, 300);
+  BaProblem problem = truth;
+  problem.keyframes[0].fixed = true;
+  problem.keyframes[5].fixed = true;
+  perturb(problem, 0.03, 0.2, 0.3);
+  BaOptions options = solve_fully();
+  options.dense_schur_max_keyframes = 0;  // 8 adjusted keyframes > 0: SPARSE_SCHUR
+  const BaReport report = bundle_adjust(problem, options);
+  EXPECT_TRUE(report.converged);
+  const Errors after = errors(problem, truth);
+  EXPECT_LT(after.max_position, 1e-6);
+  EXPECT_LT(after.max_point, 1e-5);
+}
+
 /// Anchors at every keyframe's antenna (lever arm in C), optionally with noise.
 void add_gnss(BaProblem& problem, const BaProblem& truth, double sigma, double noise,
               std::uint64_t seed = 3) {
