@@ -5,6 +5,12 @@ add_library(geoposed_slam STATIC
   src/camera_model.cpp
   src/feature_tracker.cpp
   src/geometry.cpp  # slam-geometry: OpenGV RANSAC wrappers, triangulation
+  # slam-ba: residuals and bundle adjustment (Ceres)
+  src/residuals/reprojection_error.cpp
+  src/residuals/gnss_anchor_error.cpp
+  src/residuals/relative_pose_error.cpp
+  src/residuals/pose_prior_error.cpp
+  src/bundle_adjuster.cpp
   # slam-system: VisualSlam, its map and keyframe policy
   src/visual_slam.cpp
   src/slam_map.cpp
@@ -16,6 +22,7 @@ target_link_libraries(geoposed_slam
   PUBLIC geoposed::core geoposed::options opencv_core Eigen3::Eigen
   PRIVATE opencv_imgproc opencv_video opencv_calib3d  # front end
   PRIVATE opengv  # slam-geometry
+  PRIVATE Ceres::ceres  # slam-ba
 )
 
 if(GEOPOSED_BUILD_BENCHMARKS)

@@ -9,3 +9,8 @@ target_compile_definitions(geoposed_slam_frontend_bench PRIVATE
 
 add_executable(geoposed_geometry_bench geometry_bench.cpp)  # slam-geometry
 target_link_libraries(geoposed_geometry_bench PRIVATE geoposed::slam benchmark::benchmark)
+
+# slam-ba: local bundle adjustment (the synthetic scene is the tests' ba_scene.hpp).
+add_executable(geoposed_ba_bench ba_bench.cpp)
+target_include_directories(geoposed_ba_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/slam)
+target_link_libraries(geoposed_ba_bench PRIVATE geoposed::slam benchmark::benchmark)
