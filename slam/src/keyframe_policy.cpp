@@ -1,5 +1,6 @@
 #include "geoposed/slam/keyframe_policy.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <vector>

@@ -284,6 +284,7 @@ bool VisualSlam::try_initialise(const TrackedFrame& tracked, const SlamFrame& fr
   {
     ScopedTimer timer(stats_.timings.local_ba_s);
     bundle_adjust_window(0, config_.local_ba, result.keyframes);
+    ++stats_.local_bas;
   }
   if (map_.points().size() < static_cast<std::size_t>(config_.min_tracking_inliers)) {
     reset_map(result.keyframes);
@@ -358,6 +359,7 @@ void VisualSlam::add_keyframe(const TrackedFrame& tracked, const SlamFrame& fram
     }
   triangulate_new_points(id);
   bundle_adjust_window(config_.local_window, config_.local_ba, result.keyframes);
+  ++stats_.local_bas;
   last_keyframe_tracked_ = 0;
   for (const auto& [fid, f] : map_.keyframe(id).bearings)
     if (map_.point(fid)) ++last_keyframe_tracked_;
@@ -467,10 +469,6 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
   BaOptions opts = options;
   opts.outlier_sigmas = config_.cull_error_px / config_.pixel_sigma;
   const BaReport report = bundle_adjust(problem, opts);
-  if (window <= 0)
-    ++stats_.global_bas;
-  else
-    ++stats_.local_bas;
 
   for (const BaKeyframe& k : problem.keyframes)
     if (!k.fixed) map_.keyframe(k.id).T_W_C = k.T_W_C;
@@ -499,6 +497,7 @@ void VisualSlam::reset_map(std::vector<KeyframeUpdate>& updates) {
     {
       ScopedTimer timer(stats_.timings.global_ba_s);
       bundle_adjust_window(0, config_.global_ba, updates);
+      ++stats_.global_bas;
     }
     for (const auto& [id, kf] : map_.keyframes())
       retired_keyframes_.push_back(
@@ -515,7 +514,10 @@ void VisualSlam::reset_map(std::vector<KeyframeUpdate>& updates) {
 std::vector<KeyframeUpdate> VisualSlam::finish() {
   std::vector<KeyframeUpdate> updates;
   ScopedTimer timer(stats_.timings.global_ba_s);
-  bundle_adjust_window(0, config_.global_ba, updates);
+  if (!map_.empty()) {
+    bundle_adjust_window(0, config_.global_ba, updates);
+    ++stats_.global_bas;
+  }
   return updates;
 }
 

@@ -48,8 +48,10 @@ TEST(KeyframePolicy, ParallaxIgnoresPureRotation) {
   int common = 0;
   EXPECT_NEAR(median_parallax_rad(a, b, R_a_b, &common), 0.0, 1e-12);
   EXPECT_EQ(common, 20);
-  // Without the compensation the 10 deg show.
-  EXPECT_NEAR(median_parallax_rad(a, b, Eigen::Matrix3d::Identity()), 10 * kDeg, 1e-9);
+  // Without the compensation the turn shows (up to 10 deg: the bearings are off the axis).
+  const double uncompensated = median_parallax_rad(a, b, Eigen::Matrix3d::Identity());
+  EXPECT_GT(uncompensated, 9.5 * kDeg);
+  EXPECT_LE(uncompensated, 10 * kDeg + 1e-12);
   EXPECT_EQ(median_parallax_rad({}, b, R_a_b, &common), 0.0);
   EXPECT_EQ(common, 0);
 }

@@ -6,12 +6,15 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <opencv2/core.hpp>
 #include <random>
+#include <sstream>
 
 #include "geoposed/core/session.hpp"
 #include "geoposed/core/session_reader.hpp"
@@ -65,11 +68,12 @@ class PriorNoise {
   explicit PriorNoise(std::uint32_t seed) : rng_(seed) {}
   Pose perturb(const Pose& T_W_C) {
     for (int i = 0; i < 3; ++i) {
-      dp_[i] = 0.98 * dp_[i] + 0.06 * n_(rng_);
-      dtheta_[i] = 0.98 * dtheta_[i] + 0.25 * kDeg * n_(rng_);
+      // Stationary sigma of the offsets: 0.2 m, 0.4 deg per axis (time constant 5 s).
+      dp_[i] = 0.98 * dp_[i] + 0.04 * n_(rng_);
+      dtheta_[i] = 0.98 * dtheta_[i] + 0.08 * kDeg * n_(rng_);
     }
-    const Eigen::Vector3d jp(0.03 * n_(rng_), 0.03 * n_(rng_), 0.03 * n_(rng_));
-    const Eigen::Vector3d jt(0.2 * kDeg * n_(rng_), 0.2 * kDeg * n_(rng_), 0.2 * kDeg * n_(rng_));
+    const Eigen::Vector3d jp(0.05 * n_(rng_), 0.05 * n_(rng_), 0.05 * n_(rng_));
+    const Eigen::Vector3d jt(0.4 * kDeg * n_(rng_), 0.4 * kDeg * n_(rng_), 0.4 * kDeg * n_(rng_));
     const Eigen::Vector3d theta = dtheta_ + jt;
     Pose out = T_W_C;
     out.p += dp_ + jp;
@@ -138,7 +142,7 @@ RunResult run_slam(const Session& s, TimestampNs black_from = 0, TimestampNs bla
     prior.p_WX = prior_pose.p;
     prior.q_WX = prior_pose.q;
     Eigen::Matrix<double, 6, 6> P = Eigen::Matrix<double, 6, 6>::Zero();
-    P.diagonal() << 0.1, 0.1, 0.1, 0.0006, 0.0006, 0.0006;  // ~0.3 m, ~1.4 deg
+    P.diagonal() << 0.045, 0.045, 0.045, 1.1e-4, 1.1e-4, 1.1e-4;  // ~0.21 m, ~0.6 deg
     prior.covariance = P;
     prior.initialised = true;
     frame.prior = prior;
@@ -161,6 +165,15 @@ RunResult run_slam(const Session& s, TimestampNs black_from = 0, TimestampNs bla
   return out;
 }
 
+std::string describe(const SlamStats& s) {
+  std::ostringstream o;
+  o << "frames " << s.frames << ", tracked " << s.frames_tracked << ", unusable "
+    << s.frames_unusable << ", keyframes " << s.keyframes << ", maps " << s.maps << ", losses "
+    << s.tracking_losses << ", recoveries " << s.recoveries << ", resets " << s.map_resets
+    << ", gate rejections " << s.gate_rejections << ", culled " << s.points_culled;
+  return o.str();
+}
+
 double mean(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
@@ -172,7 +185,7 @@ class VisualSlamOnRenderedSession : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     const auto r = testing::run({GEOPOSED_BINARY, "simulate", "--out", (*dir_ / "s").string(),
-                                 "--scenario", "smoke", "--seed", "1", "--duration", "12"});
+                                 "--scenario", "smoke", "--seed", "1", "--duration", "15"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     session_ = new Session(read_session(*dir_ / "s"));
   }
@@ -190,13 +203,23 @@ TEST_F(VisualSlamOnRenderedSession, TracksMostFramesAndBeatsThePriorsInOrientati
   ASSERT_TRUE(session_->calibration.cam0);
   ASSERT_GT(session_->frames.size(), 100u);
   const RunResult r = run_slam(*session_);
+  SCOPED_TRACE(describe(r.stats));
   const double n = static_cast<double>(session_->frames.size());
-  EXPECT_GT(static_cast<double>(r.stats.frames_tracked), 0.7 * n)
-      << "tracked " << r.stats.frames_tracked << " of " << n;
+  // The walk starts standing still: the map needs parallax first (a few seconds); from the
+  // first tracked frame on, SLAM tracks (nearly) every frame.
+  std::size_t first = 0;
+  while (first < r.results.size() && !r.results[first].camera) ++first;
+  ASSERT_LT(first, r.results.size()) << "never tracked";
+  const double after = static_cast<double>(r.results.size() - first);
+  EXPECT_GT(static_cast<double>(r.stats.frames_tracked), 0.9 * after);
+  EXPECT_GT(static_cast<double>(r.stats.frames_tracked), 0.5 * n);
   EXPECT_GE(r.stats.keyframes, 4u);
   EXPECT_EQ(r.stats.frames_unusable, 0u);
   ASSERT_FALSE(r.slam_error_deg.empty());
   const double prior_deg = mean(r.prior_error_deg), slam_deg = mean(r.slam_error_deg);
+  std::cout << "tracked " << r.stats.frames_tracked << "/" << r.stats.frames << "; orientation error SLAM "
+            << slam_deg << " deg, priors " << prior_deg << " deg; position SLAM "
+            << mean(r.slam_error_m) << " m, priors " << mean(r.prior_error_m) << " m\n";
   EXPECT_LT(slam_deg, prior_deg) << "SLAM " << slam_deg << " deg, priors " << prior_deg << " deg";
   // Metric and in W: positions near the truth (the priors' errors are ~0.3 m).
   EXPECT_LT(mean(r.slam_error_m), 1.0) << "SLAM " << mean(r.slam_error_m) << " m, priors "
@@ -211,8 +234,9 @@ TEST_F(VisualSlamOnRenderedSession, TracksMostFramesAndBeatsThePriorsInOrientati
 
 TEST_F(VisualSlamOnRenderedSession, ABlackGapLosesTrackingThenANewMapRecovers) {
   const TimestampNs t0 = session_->frames.front().t_ns;
-  const TimestampNs from = t0 + 4 * kNanosecondsPerSecond, to = from + 3 * kNanosecondsPerSecond;
+  const TimestampNs from = t0 + 6 * kNanosecondsPerSecond, to = from + 3 * kNanosecondsPerSecond;
   const RunResult r = run_slam(*session_, from, to);
+  SCOPED_TRACE(describe(r.stats));
   EXPECT_GE(r.stats.tracking_losses, 1u);
   EXPECT_GE(r.stats.map_resets, 1u);
   EXPECT_GE(r.stats.recoveries, 1u);
