@@ -351,19 +351,14 @@ void VisualSlam::add_keyframe(const TrackedFrame& tracked, const SlamFrame& fram
   const std::uint64_t id = kf.id;
   map_.add_keyframe(std::move(kf));
   ++stats_.keyframes;
-  int seen = 0;
   for (const auto& [fid, f] : map_.keyframe(id).bearings)
-    if (map_.point(fid)) {
-      map_.add_observation(fid, id);
-      ++seen;
-    }
+    if (map_.point(fid)) map_.add_observation(fid, id);
   triangulate_new_points(id);
   bundle_adjust_window(config_.local_window, config_.local_ba, result.keyframes);
   ++stats_.local_bas;
   last_keyframe_tracked_ = 0;
   for (const auto& [fid, f] : map_.keyframe(id).bearings)
     if (map_.point(fid)) ++last_keyframe_tracked_;
-  (void)seen;
   result.keyframe = true;
 }
 
