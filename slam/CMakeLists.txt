@@ -1,1 +1,30 @@
-# slam: see docs/architecture.md. No targets yet.
+# geoposed::slam: keyframe monocular SLAM anchored to GNSS (issue 12). See docs/slam.md.
+# Each part lists its own sources (one per line) and private dependencies.
+add_library(geoposed_slam STATIC
+  # front end (slam-frontend)
+  src/camera_model.cpp
+  src/feature_tracker.cpp
+  src/geometry.cpp  # slam-geometry: OpenGV RANSAC wrappers, triangulation
+  # slam-ba: residuals and bundle adjustment (Ceres)
+  src/residuals/reprojection_error.cpp
+  src/residuals/gnss_anchor_error.cpp
+  src/residuals/relative_pose_error.cpp
+  src/residuals/pose_prior_error.cpp
+  src/bundle_adjuster.cpp
+  # slam-system: VisualSlam, its map and keyframe policy
+  src/visual_slam.cpp
+  src/slam_map.cpp
+  src/keyframe_policy.cpp
+)
+add_library(geoposed::slam ALIAS geoposed_slam)
+target_include_directories(geoposed_slam PUBLIC include)
+target_link_libraries(geoposed_slam
+  PUBLIC geoposed::core geoposed::options opencv_core Eigen3::Eigen
+  PRIVATE opencv_imgproc opencv_video opencv_calib3d  # front end
+  PRIVATE opengv  # slam-geometry
+  PRIVATE Ceres::ceres  # slam-ba
+)
+
+if(GEOPOSED_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
