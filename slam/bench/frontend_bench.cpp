@@ -15,9 +15,9 @@
 #include <chrono>
 #include <cstdlib>
 #include <ctime>
-#include <string>
 #include <filesystem>
 #include <opencv2/core/mat.hpp>
+#include <string>
 #include <variant>
 #include <vector>
 
@@ -115,7 +115,10 @@ void BM_TrackRendered640x480(benchmark::State& state) {
   }();
   track_frames(state, frames);
 }
-BENCHMARK(BM_TrackRendered640x480)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1500);
+BENCHMARK(BM_TrackRendered640x480)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1500);
 
 }  // namespace
 

@@ -18,8 +18,8 @@ void check(const CameraCalibration& c) {
     bad("camera_model", "'" + c.camera_model + "' is not supported (only 'pinhole')");
   const auto focal = [](const char* name, double f) {
     if (!std::isfinite(f) || f <= 0)
-      bad(std::string("intrinsics.") + name, "focal length must be finite and positive, got " +
-                                                 std::to_string(f));
+      bad(std::string("intrinsics.") + name,
+          "focal length must be finite and positive, got " + std::to_string(f));
   };
   focal("fu", c.fu);
   focal("fv", c.fv);
@@ -30,8 +30,8 @@ void check(const CameraCalibration& c) {
                           std::to_string(c.width) + ", " + std::to_string(c.height) + "]");
   const std::size_t expected = c.distortion_model == DistortionModel::kNone ? 0 : 4;
   if (c.distortion_coeffs.size() != expected)
-    bad("distortion_coeffs", to_string(c.distortion_model) + " needs " +
-                                 std::to_string(expected) + " coefficients, got " +
+    bad("distortion_coeffs", to_string(c.distortion_model) + " needs " + std::to_string(expected) +
+                                 " coefficients, got " +
                                  std::to_string(c.distortion_coeffs.size()));
   for (std::size_t i = 0; i < c.distortion_coeffs.size(); ++i)
     if (!std::isfinite(c.distortion_coeffs[i]))
@@ -96,7 +96,8 @@ Eigen::Vector3d CameraModel::bearing(const Eigen::Vector2d& pixel) const {
   return bearings({pixel}).front();
 }
 
-std::vector<Eigen::Vector3d> CameraModel::bearings(const std::vector<Eigen::Vector2d>& pixels) const {
+std::vector<Eigen::Vector3d> CameraModel::bearings(
+    const std::vector<Eigen::Vector2d>& pixels) const {
   std::vector<Eigen::Vector3d> out(pixels.size());
   if (pixels.empty()) return out;
   const auto& c = calibration_;
@@ -112,9 +113,9 @@ std::vector<Eigen::Vector3d> CameraModel::bearings(const std::vector<Eigen::Vect
     case DistortionModel::kRadTan:
       // Iterated to convergence (the default 5 iterations leave ~0.1 px at the corners of
       // strong lenses such as EuRoC's).
-      cv::undistortPoints(in, xy, K, c.distortion_coeffs, cv::noArray(), cv::noArray(),
-                          cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100,
-                                           1e-12));
+      cv::undistortPoints(
+          in, xy, K, c.distortion_coeffs, cv::noArray(), cv::noArray(),
+          cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
       break;
     case DistortionModel::kEquidistant: {
       // Closed form instead of cv::fisheye::undistortPoints, which returns x/z and so cannot
@@ -133,7 +134,8 @@ std::vector<Eigen::Vector3d> CameraModel::bearings(const std::vector<Eigen::Vect
         double theta = std::min(theta_d, max_theta_);
         for (int it = 0; it < 30; ++it) {
           const double t2 = theta * theta;
-          const double f = theta * (1 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3])))) - theta_d;
+          const double f =
+              theta * (1 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3])))) - theta_d;
           const double df = 1 + t2 * (3 * k[0] + t2 * (5 * k[1] + t2 * (7 * k[2] + t2 * 9 * k[3])));
           const double step = f / df;
           theta = std::clamp(theta - step, 0.0, max_theta_);

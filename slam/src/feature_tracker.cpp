@@ -16,16 +16,28 @@ cv::Mat to_grey(const cv::Mat& image) {
   if (image.empty() || image.dims != 2) return {};
   cv::Mat eight;
   switch (image.depth()) {
-    case CV_8U: eight = image; break;
-    case CV_16U: image.convertTo(eight, CV_8U, 1.0 / 256.0); break;
-    default: return {};  // float or signed images: not a camera frame we know how to scale
+    case CV_8U:
+      eight = image;
+      break;
+    case CV_16U:
+      image.convertTo(eight, CV_8U, 1.0 / 256.0);
+      break;
+    default:
+      return {};  // float or signed images: not a camera frame we know how to scale
   }
   cv::Mat grey;
   switch (eight.channels()) {
-    case 1: grey = eight; break;
-    case 3: cv::cvtColor(eight, grey, cv::COLOR_BGR2GRAY); break;
-    case 4: cv::cvtColor(eight, grey, cv::COLOR_BGRA2GRAY); break;
-    default: return {};
+    case 1:
+      grey = eight;
+      break;
+    case 3:
+      cv::cvtColor(eight, grey, cv::COLOR_BGR2GRAY);
+      break;
+    case 4:
+      cv::cvtColor(eight, grey, cv::COLOR_BGRA2GRAY);
+      break;
+    default:
+      return {};
   }
   return grey;
 }
@@ -154,15 +166,15 @@ void FeatureTracker::detect(const cv::Mat& grey, std::vector<Feature>& features)
   std::vector<int> count(static_cast<std::size_t>(cells), 0);
   for (const auto& f : features) {
     ++count[static_cast<std::size_t>(cell_of(f.pixel))];
-    cv::circle(mask, cv::Point(static_cast<int>(std::lround(f.pixel.x())),
-                               static_cast<int>(std::lround(f.pixel.y()))),
+    cv::circle(mask,
+               cv::Point(static_cast<int>(std::lround(f.pixel.x())),
+                         static_cast<int>(std::lround(f.pixel.y()))),
                radius, cv::Scalar(0), cv::FILLED);
   }
   // Emptiest cells first (ties in row-major order): the budget goes where features lack.
   std::vector<int> order(static_cast<std::size_t>(cells));
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return count[a] < count[b]; });
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return count[a] < count[b]; });
   std::vector<cv::Point2f> corners;
   for (const int cell : order) {
     const int want = std::min(quota - count[static_cast<std::size_t>(cell)], budget);
@@ -180,8 +192,9 @@ void FeatureTracker::detect(const cv::Mat& grey, std::vector<Feature>& features)
       f.pixel = Eigen::Vector2d(p.x + x0, p.y + y0);
       f.age = 0;
       features.push_back(f);
-      cv::circle(mask, cv::Point(static_cast<int>(std::lround(f.pixel.x())),
-                                 static_cast<int>(std::lround(f.pixel.y()))),
+      cv::circle(mask,
+                 cv::Point(static_cast<int>(std::lround(f.pixel.x())),
+                           static_cast<int>(std::lround(f.pixel.y()))),
                  radius, cv::Scalar(0), cv::FILLED);
     }
     budget -= static_cast<int>(corners.size());

@@ -86,7 +86,8 @@ double worst_round_trip_px(const CameraModel& camera, int* behind = nullptr) {
         const double theta = std::atan2(f.head<2>().norm(), f.z());
         const double r = std::hypot((u - c.pu) / c.fu, (v - c.pv) / c.fv);
         EXPECT_NEAR(equidistant_radius(c.distortion_coeffs, theta), r, 1e-9);
-        EXPECT_NEAR(std::atan2(f.y(), f.x()), std::atan2((v - c.pv) / c.fv, (u - c.pu) / c.fu), 1e-9);
+        EXPECT_NEAR(std::atan2(f.y(), f.x()), std::atan2((v - c.pv) / c.fv, (u - c.pu) / c.fu),
+                    1e-9);
         continue;
       }
       const auto back = camera.project(f * 3.7, -0.01);  // any depth; the border pixels too
@@ -133,8 +134,8 @@ TEST(CameraModel, ProjectionAgreesWithOpenCv) {
     for (double y = -0.4; y <= 0.4; y += 0.1) points.emplace_back(x, y, 1.0);
   for (const auto& calibration : {euroc_radtan(), equidistant(), tum_vi_fisheye()}) {
     const CameraModel camera(calibration);
-    const cv::Matx33d K(calibration.fu, 0, calibration.pu, 0, calibration.fv, calibration.pv, 0,
-                        0, 1);
+    const cv::Matx33d K(calibration.fu, 0, calibration.pu, 0, calibration.fv, calibration.pv, 0, 0,
+                        1);
     std::vector<cv::Point2d> expected;
     if (calibration.distortion_model == DistortionModel::kRadTan)
       cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K,

@@ -29,9 +29,9 @@ const SessionFrames* euroc() {
   return frames ? &*frames : nullptr;
 }
 
-#define REQUIRE_EUROC()                                                                    \
-  if (!euroc())                                                                            \
-  GTEST_SKIP() << "the shared EuRoC clip is absent (" GEOPOSED_SHARED_DATA_DIR             \
+#define REQUIRE_EUROC()                                                        \
+  if (!euroc())                                                                \
+  GTEST_SKIP() << "the shared EuRoC clip is absent (" GEOPOSED_SHARED_DATA_DIR \
                   "/euroc-v1_01-micro): these tests need real camera frames"
 
 /// A 6 s smoke session rendered once (walks from t = 2 s on).
@@ -155,8 +155,8 @@ TEST(FeatureTracker, TracksRenderedFramesOnTheEpipolarGeometry) {
   }
   // Exact truth, rendered images: a fifth of a pixel (0.04 px when written).
   const double fifth_px = 0.2 / camera.focal_px();
-  EXPECT_LT(median(all), fifth_px) << "median " << median(all) * camera.focal_px() << " px over "
-                                   << all.size();
+  EXPECT_LT(median(all), fifth_px)
+      << "median " << median(all) * camera.focal_px() << " px over " << all.size();
 }
 
 TEST(FeatureTracker, IdsAreNeverReused) {
@@ -202,10 +202,9 @@ TEST(FeatureTracker, RotationPredictionFollowsAFastTurn) {
   c.width = 752;
   c.height = 480;
   const CameraModel camera(c);
-  const Eigen::Matrix3d R_prev_cur =
-      (Eigen::AngleAxisd(8 * M_PI / 180, Eigen::Vector3d::UnitY()) *
-       Eigen::AngleAxisd(2 * M_PI / 180, Eigen::Vector3d::UnitZ()))
-          .toRotationMatrix();
+  const Eigen::Matrix3d R_prev_cur = (Eigen::AngleAxisd(8 * M_PI / 180, Eigen::Vector3d::UnitY()) *
+                                      Eigen::AngleAxisd(2 * M_PI / 180, Eigen::Vector3d::UnitZ()))
+                                         .toRotationMatrix();
   Eigen::Matrix3d K;
   K << c.fu, 0, c.pu, 0, c.fv, c.pv, 0, 0, 1;
   const Eigen::Matrix3d H = K * R_prev_cur.transpose() * K.inverse();
@@ -219,8 +218,8 @@ TEST(FeatureTracker, RotationPredictionFollowsAFastTurn) {
   const auto run = [&](bool predict) {
     FeatureTracker tracker(camera);
     const auto a = tracker.track(0, first);
-    const auto b = tracker.track(50'000'000, second,
-                                 predict ? std::optional<Eigen::Matrix3d>(R_prev_cur) : std::nullopt);
+    const auto b = tracker.track(
+        50'000'000, second, predict ? std::optional<Eigen::Matrix3d>(R_prev_cur) : std::nullopt);
     // Survivors that should still be visible, and where they should be.
     int visible = 0, on_target = 0;
     std::map<std::uint64_t, Eigen::Vector2d> moved;
@@ -272,18 +271,19 @@ TEST(FeatureTracker, BadFramesAreUnusableAndDoNotThrow) {
   for (const auto& f : after.features) EXPECT_GT(f.id, first.features.back().id);
 }
 
-TEST(FeatureTracker, ColourFramesAreConvertedToGrey) {
+TEST(FeatureTracker, ColourAndSixteenBitFramesAreConvertedToGrey) {
   REQUIRE_EUROC();
   const auto& s = *euroc();
-  FeatureTracker grey_tracker{CameraModel(s.cam0)}, colour_tracker{CameraModel(s.cam0)};
-  for (std::size_t i = 0; i < 5; ++i) {
-    cv::Mat bgr, bgra;
-    cv::cvtColor(s.images[i], bgr, cv::COLOR_GRAY2BGR);
-    cv::cvtColor(s.images[i], bgra, cv::COLOR_GRAY2BGRA);
+  FeatureTracker grey_tracker{CameraModel(s.cam0)}, other_tracker{CameraModel(s.cam0)};
+  for (std::size_t i = 0; i < 6; ++i) {
+    cv::Mat other;
+    if (i % 3 == 0) cv::cvtColor(s.images[i], other, cv::COLOR_GRAY2BGR);
+    if (i % 3 == 1) cv::cvtColor(s.images[i], other, cv::COLOR_GRAY2BGRA);
+    if (i % 3 == 2) s.images[i].convertTo(other, CV_16U, 256.0);
     const auto g = grey_tracker.track(s.t_ns[i], s.images[i]);
-    const auto c = colour_tracker.track(s.t_ns[i], i % 2 ? bgr : bgra);
-    ASSERT_TRUE(c.usable);
-    ASSERT_EQ(g.features.size(), c.features.size());
+    const auto c = other_tracker.track(s.t_ns[i], other);
+    ASSERT_TRUE(c.usable) << "frame " << i;
+    ASSERT_EQ(g.features.size(), c.features.size()) << "frame " << i;
     for (std::size_t k = 0; k < g.features.size(); ++k)
       EXPECT_EQ(g.features[k].pixel, c.features[k].pixel);
   }

@@ -15,8 +15,9 @@ namespace geoposed::testing {
 Pose SessionFrames::T_W_C(TimestampNs t_cam_ns) const {
   if (truth.empty()) throw std::runtime_error("session has no ground truth");
   const TimestampNs t = t_cam_ns + static_cast<TimestampNs>(cam0.timeshift_cam_imu_s * 1e9);
-  auto after = std::lower_bound(truth.begin(), truth.end(), t,
-                                [](const GroundTruthState& s, TimestampNs v) { return s.t_ns < v; });
+  auto after =
+      std::lower_bound(truth.begin(), truth.end(), t,
+                       [](const GroundTruthState& s, TimestampNs v) { return s.t_ns < v; });
   Pose T_W_B;
   if (after == truth.begin() || after == truth.end()) {
     const auto& s = after == truth.end() ? truth.back() : truth.front();

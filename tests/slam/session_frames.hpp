@@ -26,7 +26,8 @@ struct SessionFrames {
 };
 
 /// Every camera frame of the session at `dir` (at most `max_frames`).
-SessionFrames read_session_frames(const std::filesystem::path& dir, std::size_t max_frames = 100000);
+SessionFrames read_session_frames(const std::filesystem::path& dir,
+                                  std::size_t max_frames = 100000);
 
 /// The shared data folder's EuRoC clip (GEOPOSED_SHARED_DATA_DIR/euroc-v1_01-micro), or
 /// nullopt when it is not there.

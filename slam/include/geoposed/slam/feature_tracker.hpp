@@ -7,7 +7,10 @@
 // up to the configured count, away from existing features. Images may be 8-bit grey or
 // BGR (converted to grey), of any size the CameraModel has; a frame of another size, an
 // empty image or a nearly uniform one (a black frame, a blank wall) yields no features and
-// does not throw. Deterministic: the same images in the same order give the same features.
+// does not throw; such a frame (usable = false) breaks every track: the next usable frame
+// only detects, with new ids. Deterministic: the same images in the same order give the
+// same features. Geometric outliers are not rejected here (geometry.hpp's RANSAC does).
+// Cost: ~4-6 ms CPU per 752x480 or 640x480 frame with 200 features (docs/BENCHMARKS.md).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
