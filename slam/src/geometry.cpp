@@ -8,7 +8,6 @@
 #include <limits>
 #include <memory>
 #include <opengv/absolute_pose/CentralAbsoluteAdapter.hpp>
-#include <opengv/absolute_pose/methods.hpp>
 #include <opengv/relative_pose/CentralRelativeAdapter.hpp>
 #include <opengv/relative_pose/methods.hpp>
 #include <opengv/sac/Ransac.hpp>
@@ -355,6 +354,82 @@ bool spans_more_than_a_line(const points_t& p, const std::vector<int>& indices) 
   return values(2) > 0 && values(1) > 1e-10 * values(2);
 }
 
+// Levenberg-Marquardt on the chord between each bearing and the direction to its point,
+// |u - f| = 2 sin(angle / 2) (3 residuals per point; unlike the tangent-plane error it
+// does not vanish for a point behind the camera), with the analytic Jacobian of the
+// perturbation R_W_C <- R_W_C Exp(dtheta), p_WC <- p_WC + dp. Replaces OpenGV's
+// absolute_pose::optimize_nonlinear (numeric differences on 1 - cos(angle), whose square
+// is the fourth power of the angle): same optimum on noise-free data, ~100x faster.
+// Returns false (and leaves T_W_C) when no finite improvement is found.
+bool refine_pose(const bearingVectors_t& f_C, const points_t& p_W, const std::vector<int>& indices,
+                 Pose& T_W_C) {
+  Eigen::Matrix3d R = T_W_C.q.normalized().toRotationMatrix();
+  Eigen::Vector3d p = T_W_C.p;
+  auto cost_of = [&](const Eigen::Matrix3d& R_, const Eigen::Vector3d& p_) {
+    double cost = 0;
+    for (int i : indices) {
+      const Eigen::Vector3d p_C = R_.transpose() * (p_W[i] - p_);
+      const double n = p_C.norm();
+      if (!(n > 0)) return std::numeric_limits<double>::infinity();
+      cost += (p_C / n - f_C[i]).squaredNorm();
+    }
+    return cost;
+  };
+  double cost = cost_of(R, p);
+  if (!std::isfinite(cost)) return false;
+  double lambda = 1e-4;
+  bool improved = false;
+  bool converged = false;
+  for (int iteration = 0; iteration < 20 && !converged; ++iteration) {
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int i : indices) {
+      const Eigen::Vector3d p_C = R.transpose() * (p_W[i] - p);
+      const double n = p_C.norm();
+      const Eigen::Vector3d u = p_C / n;
+      const Eigen::Matrix3d du = (Eigen::Matrix3d::Identity() - u * u.transpose()) / n;
+      Eigen::Matrix3d skew;
+      skew << 0, -p_C.z(), p_C.y(), p_C.z(), 0, -p_C.x(), -p_C.y(), p_C.x(), 0;
+      Eigen::Matrix<double, 3, 6> J;
+      J.leftCols<3>() = du * skew;               // d p_C / d dtheta = [p_C]x
+      J.rightCols<3>() = -du * R.transpose();    // d p_C / d dp = -R^T
+      const Eigen::Vector3d r = u - f_C[i];
+      H += J.transpose() * J;
+      g += J.transpose() * r;
+    }
+    bool stepped = false;
+    for (int attempt = 0; attempt < 8 && !stepped; ++attempt) {
+      Eigen::Matrix<double, 6, 6> A = H;
+      A.diagonal() += lambda * (H.diagonal().array() + 1e-12).matrix();
+      const Eigen::Matrix<double, 6, 1> delta = A.ldlt().solve(-g);
+      if (!delta.allFinite()) return improved;
+      const Eigen::Vector3d dtheta = delta.head<3>();
+      const double angle = dtheta.norm();
+      const Eigen::Matrix3d dR =
+          angle > 0 ? Eigen::AngleAxisd(angle, dtheta / angle).toRotationMatrix()
+                    : Eigen::Matrix3d::Identity();
+      const Eigen::Matrix3d R_new = R * dR;
+      const Eigen::Vector3d p_new = p + delta.tail<3>();
+      const double cost_new = cost_of(R_new, p_new);
+      if (std::isfinite(cost_new) && cost_new <= cost) {
+        converged = cost - cost_new <= 1e-15 * cost + 1e-30 || delta.norm() < 1e-12;
+        R = R_new;
+        p = p_new;
+        cost = cost_new;
+        lambda = std::max(lambda * 0.1, 1e-9);
+        stepped = true;
+        improved = true;
+      } else {
+        lambda *= 10;
+      }
+    }
+    if (!stepped) break;
+  }
+  if (!improved) return false;
+  T_W_C = Pose{Eigen::Quaterniond(R).normalized(), p};
+  return true;
+}
+
 std::string to_points(const std::vector<Eigen::Vector3d>& in, points_t& out) {
   out.clear();
   out.reserve(in.size());
@@ -397,10 +472,11 @@ AbsolutePoseResult absolute_pose_ransac(const Bearings& f_C_in,
   std::vector<int> inliers = select_inliers(*problem, model, threshold);
 
   for (int pass = 0; pass < 2 && static_cast<int>(inliers.size()) >= kAbsoluteMinimal; ++pass) {
-    adapter.setR(model.block<3, 3>(0, 0));
-    adapter.sett(model.col(3));
-    const transformation_t refined = opengv::absolute_pose::optimize_nonlinear(adapter, inliers);
-    if (!finite_model(refined)) break;
+    Pose T = pose_from(model.block<3, 3>(0, 0), model.col(3));
+    if (!refine_pose(f_C, p_W, inliers, T)) break;
+    transformation_t refined;
+    refined.block<3, 3>(0, 0) = T.q.toRotationMatrix();
+    refined.col(3) = T.p;
     std::vector<int> refined_inliers = select_inliers(*problem, refined, threshold);
     if (refined_inliers.size() < inliers.size()) break;
     const bool changed = refined_inliers != inliers;
@@ -433,11 +509,11 @@ Pose refine_absolute_pose(const Bearings& f_C_in, const std::vector<Eigen::Vecto
   bearingVectors_t f_C;
   points_t p_W;
   if (!to_bearings(f_C_in, "f_C", f_C).empty() || !to_points(p_W_in, p_W).empty()) return initial;
-  opengv::absolute_pose::CentralAbsoluteAdapter adapter(f_C, p_W, initial.p,
-                                                        initial.q.normalized().toRotationMatrix());
-  const transformation_t refined = opengv::absolute_pose::optimize_nonlinear(adapter);
-  if (!finite_model(refined)) return initial;
-  return pose_from(refined.block<3, 3>(0, 0), refined.col(3));
+  std::vector<int> all(f_C.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  Pose refined{initial.q.normalized(), initial.p};
+  if (!refine_pose(f_C, p_W, all, refined)) return initial;
+  return refined;
 }
 
 double bearing_error_rad(const Pose& T_W_C, const Eigen::Vector3d& f_C,

@@ -467,6 +467,24 @@ TEST(RefineAbsolutePose, ConvergesFromAPerturbedStart) {
   EXPECT_LT((refined.p - s.T_W_C.p).norm(), 1e-5);
 }
 
+TEST(RefineAbsolutePose, NoisyDataReachesTheSameMinimumFromAnyNearbyStart) {
+  const AbsoluteScene s = make_absolute(120, 0.5, 83);
+  const Pose from_truth = refine_absolute_pose(s.f_C, s.p_W, s.T_W_C);
+  const Pose start{(s.T_W_C.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.03, Eigen::Vector3d(3, -1, 2).normalized()))).normalized(),
+                   s.T_W_C.p + Eigen::Vector3d(-0.2, 0.1, 0.15)};
+  const Pose from_start = refine_absolute_pose(s.f_C, s.p_W, start);
+  EXPECT_LT(rotation_error_rad(from_start.q, from_truth.q), 1e-8);
+  EXPECT_LT((from_start.p - from_truth.p).norm(), 1e-7);
+  // The minimum is near the truth and fits better than the truth does.
+  double at_truth = 0, at_minimum = 0;
+  for (int i = 0; i < 120; ++i) {
+    at_truth += std::pow(bearing_error_rad(s.T_W_C, s.f_C[i], s.p_W[i]), 2);
+    at_minimum += std::pow(bearing_error_rad(from_truth, s.f_C[i], s.p_W[i]), 2);
+  }
+  EXPECT_LT(at_minimum, at_truth);
+  EXPECT_LT((from_truth.p - s.T_W_C.p).norm(), 0.05);
+}
+
 TEST(RefineAbsolutePose, UnusableInputReturnsTheStart) {
   const AbsoluteScene s = make_absolute(10, 0.0, 82);
   const Pose start = s.T_W_C * make_pose({0, 0, 1}, 0.01, {0.1, 0, 0});
