@@ -27,8 +27,9 @@ Eigen::Vector3d random_bearing(std::mt19937& rng) {
 void BM_P3pRansac150Points20PercentOutliers(benchmark::State& state) {
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> u(-1, 1), depth(3, 15);
-  const Pose T_W_C{Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.3, 1, 0.1).normalized())),
-                   Eigen::Vector3d(150, -40, 1.6)};
+  const Pose T_W_C{
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.3, 1, 0.1).normalized())),
+      Eigen::Vector3d(150, -40, 1.6)};
   Bearings f_C;
   std::vector<Eigen::Vector3d> p_W;
   for (int i = 0; i < 150; ++i) {
@@ -52,8 +53,9 @@ BENCHMARK(BM_P3pRansac150Points20PercentOutliers)->Unit(benchmark::kMicrosecond)
 void BM_RefineAbsolutePose120Points(benchmark::State& state) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1, 1), depth(3, 15);
-  const Pose T_W_C{Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.3, 1, 0.1).normalized())),
-                   Eigen::Vector3d(150, -40, 1.6)};
+  const Pose T_W_C{
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.3, 1, 0.1).normalized())),
+      Eigen::Vector3d(150, -40, 1.6)};
   Bearings f_C;
   std::vector<Eigen::Vector3d> p_W;
   for (int i = 0; i < 120; ++i) {
@@ -62,16 +64,19 @@ void BM_RefineAbsolutePose120Points(benchmark::State& state) {
     p_W.push_back(T_W_C * p_C);
     f_C.push_back(observe(p_C, rng));
   }
-  const Pose start{T_W_C.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.0087, Eigen::Vector3d::UnitY())),
-                   T_W_C.p + Eigen::Vector3d(0.01, 0, 0)};
-  for (auto _ : state) benchmark::DoNotOptimize(geoposed::slam::refine_absolute_pose(f_C, p_W, start));
+  const Pose start{
+      T_W_C.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.0087, Eigen::Vector3d::UnitY())),
+      T_W_C.p + Eigen::Vector3d(0.01, 0, 0)};
+  for (auto _ : state)
+    benchmark::DoNotOptimize(geoposed::slam::refine_absolute_pose(f_C, p_W, start));
 }
 BENCHMARK(BM_RefineAbsolutePose120Points)->Unit(benchmark::kMicrosecond);
 
 // One checked two-view triangulation (OpenGV's linear method + the checks).
 void BM_TriangulateTwoViews(benchmark::State& state) {
   const Pose a{Eigen::Quaterniond::Identity(), Eigen::Vector3d(10, 0, 0)};
-  const Pose b{Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())), Eigen::Vector3d(10.5, 0, 0)};
+  const Pose b{Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())),
+               Eigen::Vector3d(10.5, 0, 0)};
   const Eigen::Vector3d p_W(10.3, 0.4, 8.0);
   const std::vector<geoposed::slam::View> views{{a, (a.inverse() * p_W).normalized()},
                                                 {b, (b.inverse() * p_W).normalized()}};
@@ -82,8 +87,9 @@ BENCHMARK(BM_TriangulateTwoViews)->Unit(benchmark::kMicrosecond);
 void BM_FivePointRansac150Correspondences20PercentOutliers(benchmark::State& state) {
   std::mt19937 rng(2);
   std::uniform_real_distribution<double> u(-1, 1), depth(4, 12);
-  const Pose T_1_2{Eigen::Quaterniond(Eigen::AngleAxisd(0.15, Eigen::Vector3d(0.2, 1, 0.1).normalized())),
-                   Eigen::Vector3d(0.6, -0.1, 0.2)};
+  const Pose T_1_2{
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.15, Eigen::Vector3d(0.2, 1, 0.1).normalized())),
+      Eigen::Vector3d(0.6, -0.1, 0.2)};
   const Pose T_2_1 = T_1_2.inverse();
   Bearings f1, f2;
   while (f1.size() < 150) {

@@ -158,8 +158,7 @@ bool bearings_spread(const bearingVectors_t& f, const std::vector<int>& indices,
 
 // Selects the inliers of `model` in `problem` (ascending, as OpenGV's indices are).
 template <typename Problem>
-std::vector<int> select_inliers(Problem& problem, const transformation_t& model,
-                                double threshold) {
+std::vector<int> select_inliers(Problem& problem, const transformation_t& model, double threshold) {
   std::vector<int> inliers;
   problem.selectWithinDistance(model, threshold, inliers);
   std::sort(inliers.begin(), inliers.end());
@@ -205,8 +204,8 @@ bool translation_least_squares(const bearingVectors_t& f1, const bearingVectors_
 RelativePoseResult relative_pose_ransac(const Bearings& f1_in, const Bearings& f2_in,
                                         const RansacConfig& config) {
   RelativePoseResult result;
-  result.error = check_sizes(f1_in.size(), f2_in.size(), "f1", "f2", kRelativeMinimal,
-                             "relative_pose_ransac");
+  result.error =
+      check_sizes(f1_in.size(), f2_in.size(), "f1", "f2", kRelativeMinimal, "relative_pose_ransac");
   if (!result.error.empty()) return result;
   bearingVectors_t f1, f2;
   result.error = to_bearings(f1_in, "f1", f1);
@@ -217,9 +216,8 @@ RelativePoseResult relative_pose_ransac(const Bearings& f1_in, const Bearings& f
   const int n = static_cast<int>(f1.size());
   auto problem = std::make_shared<CappedRelativeProblem>(adapter, std::min(n, kRelativeSample));
   seed_problem(*problem, config.seed);
-  opengv::sac::Ransac<RelativeProblem> ransac(config.max_iterations,
-                                              two_view_score_threshold(config.threshold_rad),
-                                              config.probability);
+  opengv::sac::Ransac<RelativeProblem> ransac(
+      config.max_iterations, two_view_score_threshold(config.threshold_rad), config.probability);
   ransac.sac_model_ = problem;
   if (!ransac.computeModel() || !finite_model(ransac.model_coefficients_)) {
     result.error = "RANSAC found no relative pose";
@@ -305,8 +303,7 @@ RelativePoseResult translation_ransac(const Bearings& f1_in, const Bearings& f2_
   std::vector<int> inliers = select_inliers(*problem, model, threshold);
 
   // Refine the translation alone on the inliers (linear least squares), re-select.
-  for (int pass = 0; pass < 2 && static_cast<int>(inliers.size()) >= kTranslationMinimal;
-       ++pass) {
+  for (int pass = 0; pass < 2 && static_cast<int>(inliers.size()) >= kTranslationMinimal; ++pass) {
     translation_t t;
     if (!translation_least_squares(f1, f2, R, inliers, t)) break;
     transformation_t refined = model;
@@ -391,8 +388,8 @@ bool refine_pose(const bearingVectors_t& f_C, const points_t& p_W, const std::ve
       Eigen::Matrix3d skew;
       skew << 0, -p_C.z(), p_C.y(), p_C.z(), 0, -p_C.x(), -p_C.y(), p_C.x(), 0;
       Eigen::Matrix<double, 3, 6> J;
-      J.leftCols<3>() = du * skew;               // d p_C / d dtheta = [p_C]x
-      J.rightCols<3>() = -du * R.transpose();    // d p_C / d dp = -R^T
+      J.leftCols<3>() = du * skew;             // d p_C / d dtheta = [p_C]x
+      J.rightCols<3>() = -du * R.transpose();  // d p_C / d dp = -R^T
       const Eigen::Vector3d r = u - f_C[i];
       H += J.transpose() * J;
       g += J.transpose() * r;
@@ -405,9 +402,9 @@ bool refine_pose(const bearingVectors_t& f_C, const points_t& p_W, const std::ve
       if (!delta.allFinite()) return improved;
       const Eigen::Vector3d dtheta = delta.head<3>();
       const double angle = dtheta.norm();
-      const Eigen::Matrix3d dR =
-          angle > 0 ? Eigen::AngleAxisd(angle, dtheta / angle).toRotationMatrix()
-                    : Eigen::Matrix3d::Identity();
+      const Eigen::Matrix3d dR = angle > 0
+                                     ? Eigen::AngleAxisd(angle, dtheta / angle).toRotationMatrix()
+                                     : Eigen::Matrix3d::Identity();
       const Eigen::Matrix3d R_new = R * dR;
       const Eigen::Vector3d p_new = p + delta.tail<3>();
       const double cost_new = cost_of(R_new, p_new);
@@ -461,8 +458,7 @@ AbsolutePoseResult absolute_pose_ransac(const Bearings& f_C_in,
       std::make_shared<AbsoluteProblem>(adapter, AbsoluteProblem::KNEIP, /*randomSeed=*/false);
   seed_problem(*problem, config.seed);
   const double threshold = absolute_score_threshold(config.threshold_rad);
-  opengv::sac::Ransac<AbsoluteProblem> ransac(config.max_iterations, threshold,
-                                              config.probability);
+  opengv::sac::Ransac<AbsoluteProblem> ransac(config.max_iterations, threshold, config.probability);
   ransac.sac_model_ = problem;
   if (!ransac.computeModel() || !finite_model(ransac.model_coefficients_)) {
     result.error = "RANSAC found no absolute pose";
@@ -527,13 +523,20 @@ double bearing_error_rad(const Pose& T_W_C, const Eigen::Vector3d& f_C,
 
 const char* to_string(TriangulationStatus status) {
   switch (status) {
-    case TriangulationStatus::kOk: return "ok";
-    case TriangulationStatus::kTooFewViews: return "too few views";
-    case TriangulationStatus::kInvalidInput: return "invalid input";
-    case TriangulationStatus::kLowParallax: return "low parallax";
-    case TriangulationStatus::kBehindCamera: return "behind a camera";
-    case TriangulationStatus::kLargeError: return "large bearing error";
-    case TriangulationStatus::kTooFar: return "too far";
+    case TriangulationStatus::kOk:
+      return "ok";
+    case TriangulationStatus::kTooFewViews:
+      return "too few views";
+    case TriangulationStatus::kInvalidInput:
+      return "invalid input";
+    case TriangulationStatus::kLowParallax:
+      return "low parallax";
+    case TriangulationStatus::kBehindCamera:
+      return "behind a camera";
+    case TriangulationStatus::kLargeError:
+      return "large bearing error";
+    case TriangulationStatus::kTooFar:
+      return "too far";
   }
   return "unknown";
 }

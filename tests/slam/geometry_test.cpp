@@ -113,10 +113,9 @@ AbsoluteScene make_absolute(int n, double noise_px, std::uint32_t seed) {
   std::uniform_real_distribution<double> u(-1, 1), depth(3, 15);
   AbsoluteScene s;
   // Camera looking roughly north (z_C along +y_W), level, 1.6 m up, far from the origin.
-  const Eigen::Matrix3d R_W_C0 =
-      (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();
-  s.T_W_C = Pose{Eigen::Quaterniond(R_W_C0) *
-                     Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.1, 1, 0.2).normalized())),
+  const Eigen::Matrix3d R_W_C0 = (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();
+  s.T_W_C = Pose{Eigen::Quaterniond(R_W_C0) * Eigen::Quaterniond(Eigen::AngleAxisd(
+                                                  0.3, Eigen::Vector3d(0.1, 1, 0.2).normalized())),
                  Eigen::Vector3d(152.3, -47.9, 1.6)};
   s.T_W_C.q.normalize();
   while (static_cast<int>(s.p_W.size()) < n) {
@@ -460,7 +459,9 @@ TEST(AbsolutePoseRansac, DegenerateInputFailsCleanly) {
 
 TEST(RefineAbsolutePose, ConvergesFromAPerturbedStart) {
   const AbsoluteScene s = make_absolute(60, 0.0, 81);
-  const Pose start{(s.T_W_C.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d(1, 2, 3).normalized()))).normalized(),
+  const Pose start{(s.T_W_C.q * Eigen::Quaterniond(
+                                    Eigen::AngleAxisd(0.02, Eigen::Vector3d(1, 2, 3).normalized())))
+                       .normalized(),
                    s.T_W_C.p + Eigen::Vector3d(0.1, -0.05, 0.08)};
   const Pose refined = refine_absolute_pose(s.f_C, s.p_W, start);
   EXPECT_LT(rotation_error_rad(refined.q, s.T_W_C.q), 1e-6);
@@ -470,7 +471,9 @@ TEST(RefineAbsolutePose, ConvergesFromAPerturbedStart) {
 TEST(RefineAbsolutePose, NoisyDataReachesTheSameMinimumFromAnyNearbyStart) {
   const AbsoluteScene s = make_absolute(120, 0.5, 83);
   const Pose from_truth = refine_absolute_pose(s.f_C, s.p_W, s.T_W_C);
-  const Pose start{(s.T_W_C.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.03, Eigen::Vector3d(3, -1, 2).normalized()))).normalized(),
+  const Pose start{(s.T_W_C.q * Eigen::Quaterniond(Eigen::AngleAxisd(
+                                    0.03, Eigen::Vector3d(3, -1, 2).normalized())))
+                       .normalized(),
                    s.T_W_C.p + Eigen::Vector3d(-0.2, 0.1, 0.15)};
   const Pose from_start = refine_absolute_pose(s.f_C, s.p_W, start);
   EXPECT_LT(rotation_error_rad(from_start.q, from_truth.q), 1e-8);
@@ -518,11 +521,12 @@ std::vector<View> views_of(const Eigen::Vector3d& p_W, const std::vector<Pose>& 
 const std::vector<Pose>& three_cameras() {
   // Three cameras along +x_W (ENU), looking north (z_C = +y_W), 0.5 m apart.
   static const std::vector<Pose> poses = [] {
-    const Eigen::Quaterniond q_WC(
-        (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished());
-    return std::vector<Pose>{Pose{q_WC, {300.0, -120.0, 1.5}},
-                             Pose{q_WC * Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())), {300.5, -120.0, 1.5}},
-                             Pose{q_WC, {301.0, -119.8, 1.6}}};
+    const Eigen::Quaterniond q_WC((Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished());
+    return std::vector<Pose>{
+        Pose{q_WC, {300.0, -120.0, 1.5}},
+        Pose{q_WC * Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())),
+             {300.5, -120.0, 1.5}},
+        Pose{q_WC, {301.0, -119.8, 1.6}}};
   }();
   return poses;
 }

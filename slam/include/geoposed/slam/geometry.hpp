@@ -39,7 +39,7 @@ struct RelativePoseResult {
   /// Median over the inliers of the angle between f1 and R_1_2 f2 [rad]: the parallax
   /// the translation was seen with (an initialiser's "enough baseline?" test).
   double median_parallax_rad = 0;
-  std::string error;         ///< why ok is false (empty when ok)
+  std::string error;  ///< why ok is false (empty when ok)
 };
 
 /// Relative pose from correspondences f1[i] <-> f2[i] (>= 6: the 5-point solver has up
