@@ -189,8 +189,8 @@ BaReport bundle_adjust(BaProblem& problem, const BaOptions& options) {
     const auto& p = problem.pose_priors[i];
     const std::size_t k = ix.keyframe.at(p.keyframe_id);
     ceres_problem.AddResidualBlock(
-        residuals::PosePriorError::create(normalised(p.T_W_C), ix.prior_S[i]), nullptr,
-        q_block(k), p_block(k));
+        residuals::PosePriorError::create(normalised(p.T_W_C), ix.prior_S[i]), nullptr, q_block(k),
+        p_block(k));
   }
   // The problem owns the losses only once a residual block holds them.
   if (huber && std::all_of(excluded.begin(), excluded.end(), [](bool e) { return e; })) {

@@ -43,7 +43,8 @@ inline BaProblem make_scene(int keyframes, int points, std::uint64_t seed = 7) {
   std::mt19937_64 rng(seed);
   BaProblem problem;
   for (int i = 0; i < keyframes; ++i) {
-    problem.keyframes.push_back({static_cast<std::uint64_t>(100 + i), scene_keyframe_pose(i), false});
+    problem.keyframes.push_back(
+        {static_cast<std::uint64_t>(100 + i), scene_keyframe_pose(i), false});
   }
   for (int j = 0; j < points; ++j) {
     const Eigen::Vector3d p_W(uniform(rng, -4.0, keyframes + 3.0), uniform(rng, 7.0, 15.0),

@@ -6,9 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 #include <map>
+#include <random>
 #include <set>
 #include <stdexcept>
 
@@ -33,8 +35,8 @@ struct Errors {
 Errors errors(const BaProblem& estimate, const BaProblem& truth) {
   Errors e;
   for (std::size_t k = 0; k < truth.keyframes.size(); ++k) {
-    e.max_position = std::max(
-        e.max_position, (estimate.keyframes[k].T_W_C.p - truth.keyframes[k].T_W_C.p).norm());
+    e.max_position = std::max(e.max_position,
+                              (estimate.keyframes[k].T_W_C.p - truth.keyframes[k].T_W_C.p).norm());
     e.max_rotation = std::max(
         e.max_rotation, rotation_error(estimate.keyframes[k].T_W_C.q, truth.keyframes[k].T_W_C.q));
   }
@@ -151,7 +153,8 @@ TEST(BundleAdjust, NoisyGnssAnchorsPlaceTheMapToTheirAccuracy) {
   const Errors after = errors(problem, truth);
   EXPECT_LT(after.max_position, 3 * sigma);
   // Scale: the path's length (9 m end to end) to within the anchors' accuracy.
-  const double true_length = (truth.keyframes.back().T_W_C.p - truth.keyframes.front().T_W_C.p).norm();
+  const double true_length =
+      (truth.keyframes.back().T_W_C.p - truth.keyframes.front().T_W_C.p).norm();
   const double length =
       (problem.keyframes.back().T_W_C.p - problem.keyframes.front().T_W_C.p).norm();
   EXPECT_NEAR(length / true_length, 1.0, 2 * sigma / true_length);
@@ -268,7 +271,8 @@ TEST(BundleAdjust, GrossOutliersAreReportedAndDoNotPullTheSolution) {
   const std::set<int> reported(report.outlier_observations.begin(),
                                report.outlier_observations.end());
   EXPECT_EQ(reported, corrupted);
-  EXPECT_TRUE(std::is_sorted(report.outlier_observations.begin(), report.outlier_observations.end()));
+  EXPECT_TRUE(
+      std::is_sorted(report.outlier_observations.begin(), report.outlier_observations.end()));
   EXPECT_LT(report.reprojection_rms_sigma, 1e-3);
   EXPECT_GT(report.reprojection_rms_sigma_all, 5.0);
   const Errors after = errors(problem, truth);
@@ -315,9 +319,12 @@ TEST(BundleAdjust, TwoRunsAreBitIdentical) {
   EXPECT_EQ(ra.iterations, rb.iterations);
   EXPECT_EQ(ra.outlier_observations, rb.outlier_observations);
   for (std::size_t k = 0; k < a.keyframes.size(); ++k) {
-    EXPECT_EQ(std::memcmp(a.keyframes[k].T_W_C.q.coeffs().data(), b.keyframes[k].T_W_C.q.coeffs().data(),
-                          4 * sizeof(double)), 0);
-    EXPECT_EQ(std::memcmp(a.keyframes[k].T_W_C.p.data(), b.keyframes[k].T_W_C.p.data(), 3 * sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(a.keyframes[k].T_W_C.q.coeffs().data(),
+                          b.keyframes[k].T_W_C.q.coeffs().data(), 4 * sizeof(double)),
+              0);
+    EXPECT_EQ(std::memcmp(a.keyframes[k].T_W_C.p.data(), b.keyframes[k].T_W_C.p.data(),
+                          3 * sizeof(double)),
+              0);
   }
   for (std::size_t j = 0; j < a.points.size(); ++j) {
     EXPECT_EQ(std::memcmp(a.points[j].p_W.data(), b.points[j].p_W.data(), 3 * sizeof(double)), 0);
@@ -355,7 +362,8 @@ TEST(BundleAdjust, RejectsBadInputNamingTheItem) {
   good.keyframes[0].fixed = true;
   add_gnss(good, good, 0.1, 0.0);
   good.relative_poses = chain(good, 0.1, 0.01);
-  good.pose_priors.push_back({good.keyframes[1].id, good.keyframes[1].T_W_C, Eigen::Matrix<double, 6, 6>::Identity()});
+  good.pose_priors.push_back(
+      {good.keyframes[1].id, good.keyframes[1].T_W_C, Eigen::Matrix<double, 6, 6>::Identity()});
   good.keyframes[1].T_W_C.p.x() += 0.5;  // something to adjust
 
   BaProblem p = good;

@@ -8,8 +8,8 @@
 
 #include <memory>
 
-#include "geoposed/slam/residuals/whitening.hpp"
 #include "geoposed/core/pose.hpp"
+#include "geoposed/slam/residuals/whitening.hpp"
 #include "residual_check.hpp"
 
 namespace geoposed::slam::residuals {
@@ -54,8 +54,8 @@ TEST(GnssAnchorError, IsWhitenedByTheFixCovariance) {
   EXPECT_NEAR(r.squaredNorm(), e.dot(cov.inverse() * e), 1e-9);
   // Diagonal covariance: each axis in its own sigmas.
   const Eigen::Vector3d sigma(0.5, 2.0, 0.1);
-  const GnssAnchorError diagonal(fix, kLeverC,
-                                 *sqrt_information<3>(sigma.cwiseAbs2().asDiagonal().toDenseMatrix()));
+  const GnssAnchorError diagonal(
+      fix, kLeverC, *sqrt_information<3>(sigma.cwiseAbs2().asDiagonal().toDenseMatrix()));
   ASSERT_TRUE(diagonal(T_W_C.q.coeffs().data(), T_W_C.p.data(), r.data()));
   EXPECT_LT((r - e.cwiseQuotient(sigma)).norm(), 1e-9);
 }
@@ -66,8 +66,8 @@ TEST(GnssAnchorError, JacobiansMatchCentralDifferences) {
       Eigen::Vector3d(11.0, -2.5, 2.0), kLeverC, *sqrt_information<3>(correlated_covariance())));
   ASSERT_EQ(f->num_residuals(), 3);
   ceres::EigenQuaternionManifold quaternion;
-  const auto check = testing::check_jacobians(*f, {as_block(T_W_C.q), as_block(T_W_C.p)},
-                                              {&quaternion, nullptr});
+  const auto check =
+      testing::check_jacobians(*f, {as_block(T_W_C.q), as_block(T_W_C.p)}, {&quaternion, nullptr});
   ASSERT_TRUE(check.evaluated);
   EXPECT_GT(check.max_abs_jacobian, 1.0);
   EXPECT_LT(check.max_abs_error, 1e-6 * check.max_abs_jacobian);

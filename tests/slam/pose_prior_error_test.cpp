@@ -54,7 +54,8 @@ TEST(PosePriorError, IsTheWhitenedErrorInPoseEstimateConvention) {
   const Eigen::Vector3d dp(0.2, -0.1, 0.05), dtheta(-0.04, 0.02, 0.07);
   Pose estimate = prior_pose();  // p = p_prior + dp, q = q_prior * Exp(dtheta)
   estimate.p += dp;
-  estimate.q = estimate.q * Eigen::Quaterniond(Eigen::AngleAxisd(dtheta.norm(), dtheta.normalized()));
+  estimate.q =
+      estimate.q * Eigen::Quaterniond(Eigen::AngleAxisd(dtheta.norm(), dtheta.normalized()));
   Vector6d e;
   e << dp, dtheta;
   const Matrix6d S = *sqrt_information<6>(covariance());
@@ -75,11 +76,12 @@ TEST(PosePriorError, JacobiansMatchCentralDifferences) {
   ASSERT_EQ(f->num_residuals(), 6);
   ceres::EigenQuaternionManifold quaternion;
   Pose away = prior_pose();
-  away.q = away.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 1, 0).normalized()));
+  away.q =
+      away.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 1, 0).normalized()));
   away.p += Eigen::Vector3d(1, -2, 0.5);
   for (const Pose& at : {away, prior_pose()}) {
-    const auto check = testing::check_jacobians(*f, {as_block(at.q), as_block(at.p)},
-                                                {&quaternion, nullptr});
+    const auto check =
+        testing::check_jacobians(*f, {as_block(at.q), as_block(at.p)}, {&quaternion, nullptr});
     ASSERT_TRUE(check.evaluated);
     EXPECT_GT(check.max_abs_jacobian, 1.0);
     EXPECT_LT(check.max_abs_error, 1e-6 * check.max_abs_jacobian);
@@ -101,7 +103,8 @@ TEST(Whitening, RejectsCovariancesThatAreNotSymmetricPositiveDefinite) {
   asymmetric(0, 1) = 0.5;
   Eigen::Matrix3d not_finite = Eigen::Matrix3d::Identity();
   not_finite(0, 0) = std::numeric_limits<double>::quiet_NaN();
-  for (const auto& bad : {singular, negative, asymmetric, not_finite, Eigen::Matrix3d::Zero().eval()}) {
+  for (const auto& bad :
+       {singular, negative, asymmetric, not_finite, Eigen::Matrix3d::Zero().eval()}) {
     EXPECT_FALSE(sqrt_information<3>(bad).has_value()) << bad;
   }
   EXPECT_TRUE(sqrt_information<3>(Eigen::Matrix3d::Identity() * 1e-8).has_value());

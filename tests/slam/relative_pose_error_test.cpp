@@ -44,7 +44,8 @@ Vector6d evaluate(const RelativePoseError& error, const Pose& T_W_Ca, const Pose
 TEST(RelativePoseError, ZeroAtTheTruth) {
   const Pose T_W_Ca = pose(0.7, {1, 2, 3}, {4, -1, 2});
   const Pose T_W_Cb = pose(-1.2, {0, 1, -1}, {5, 0.5, 1});
-  const RelativePoseError error(T_W_Ca.inverse() * T_W_Cb, *sqrt_information<6>(correlated_covariance()));
+  const RelativePoseError error(T_W_Ca.inverse() * T_W_Cb,
+                                *sqrt_information<6>(correlated_covariance()));
   EXPECT_LT(evaluate(error, T_W_Ca, T_W_Cb).norm(), 1e-9);
 }
 
@@ -56,7 +57,9 @@ TEST(RelativePoseError, IsTheWhitenedErrorInItsConvention) {
   const Eigen::Vector3d dp(0.05, -0.02, 0.1), dtheta(0.01, 0.03, -0.02);
   Pose measured;
   measured.p = T_Ca_Cb.p - dp;
-  measured.q = T_Ca_Cb.q * Eigen::Quaterniond(Eigen::AngleAxisd(dtheta.norm(), dtheta.normalized())).conjugate();
+  measured.q =
+      T_Ca_Cb.q *
+      Eigen::Quaterniond(Eigen::AngleAxisd(dtheta.norm(), dtheta.normalized())).conjugate();
   Vector6d e;
   e << dp, dtheta;
   const Matrix6d cov = correlated_covariance();

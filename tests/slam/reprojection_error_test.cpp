@@ -18,7 +18,8 @@ using testing::as_block;
 
 Pose camera() {
   Pose T_W_C;
-  T_W_C.q = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.2, -1.0, 0.3).normalized()));
+  T_W_C.q =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.2, -1.0, 0.3).normalized()));
   T_W_C.p = Eigen::Vector3d(1.0, -2.0, 0.5);
   return T_W_C;
 }

@@ -13,7 +13,7 @@
 namespace geoposed::slam::testing {
 
 struct JacobianCheck {
-  bool evaluated = false;  ///< every evaluation returned true
+  bool evaluated = false;       ///< every evaluation returned true
   double max_abs_error = 0;     ///< max |analytic - numeric| over all entries
   double max_abs_jacobian = 0;  ///< max |analytic| (to judge the error against)
 };

@@ -97,8 +97,8 @@ struct BaOptions {
 
 /// Costs are Ceres' (0.5 * sum of robustified squared residuals, all residual types).
 struct BaReport {
-  bool converged = false;  ///< the last solve met a Ceres convergence tolerance
-  int iterations = 0;      ///< over all solves
+  bool converged = false;   ///< the last solve met a Ceres convergence tolerance
+  int iterations = 0;       ///< over all solves
   double initial_cost = 0;  ///< before the first solve, every residual
   double final_cost = 0;    ///< after the last solve, without the observations it dropped
   /// RMS reprojection error after, in sigmas per image axis (sqrt(sum |r|^2 / 2n)), over

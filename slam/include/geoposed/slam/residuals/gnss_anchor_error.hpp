@@ -18,7 +18,8 @@ namespace geoposed::slam::residuals {
 struct GnssAnchorError {
   /// sqrt_information_W: S with S^T S = cov_W^-1 (whitening.hpp's sqrt_information()).
   GnssAnchorError(const Eigen::Vector3d& p_W_antenna_measured,
-                  const Eigen::Vector3d& p_C_antenna_lever, const Eigen::Matrix3d& sqrt_information_W)
+                  const Eigen::Vector3d& p_C_antenna_lever,
+                  const Eigen::Matrix3d& sqrt_information_W)
       : p_W_antenna(p_W_antenna_measured),
         p_C_antenna(p_C_antenna_lever),
         sqrt_information(sqrt_information_W) {}

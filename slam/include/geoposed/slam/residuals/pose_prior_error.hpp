@@ -33,7 +33,8 @@ struct PosePriorError {
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> p_WC(p_WC_data);
     Eigen::Matrix<T, 6, 1> error;
     error.template head<3>() = p_WC - T_W_C.p.cast<T>();
-    error.template tail<3>() = rotation_log(Eigen::Quaternion<T>(T_W_C.q.conjugate().cast<T>() * q_WC));
+    error.template tail<3>() =
+        rotation_log(Eigen::Quaternion<T>(T_W_C.q.conjugate().cast<T>() * q_WC));
     Eigen::Map<Eigen::Matrix<T, 6, 1>> r(residual);
     r = sqrt_information.cast<T>() * error;
     return true;

@@ -41,7 +41,8 @@ struct RelativePoseError {
     const Eigen::Matrix<T, 3, 1> p_CaCb = q_CaW * (p_WCb - p_WCa);
     Eigen::Matrix<T, 6, 1> error;
     error.template head<3>() = p_CaCb - T_Ca_Cb.p.cast<T>();
-    error.template tail<3>() = rotation_log(Eigen::Quaternion<T>(T_Ca_Cb.q.conjugate().cast<T>() * q_CaCb));
+    error.template tail<3>() =
+        rotation_log(Eigen::Quaternion<T>(T_Ca_Cb.q.conjugate().cast<T>() * q_CaCb));
     Eigen::Map<Eigen::Matrix<T, 6, 1>> r(residual);
     r = sqrt_information.cast<T>() * error;
     return true;
