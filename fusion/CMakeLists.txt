@@ -9,6 +9,7 @@ add_library(geoposed_fusion
   src/gnss_velocity_update.cpp
   src/gnss_measurement.cpp
   src/mag_heading_update.cpp
+  src/mag_calibration.cpp
   src/zero_velocity_update.cpp
   src/pose_update.cpp
   src/stationary_detector.cpp

@@ -7,10 +7,50 @@
 #include "geoposed/fusion/gnss_position_update.hpp"
 #include "geoposed/fusion/gnss_velocity_update.hpp"
 #include "geoposed/fusion/mag_heading_update.hpp"
+#include "geoposed/fusion/so3.hpp"
 #include "geoposed/fusion/zero_velocity_update.hpp"
 
 namespace geoposed::fusion {
 namespace {
+
+/// ZYX yaw of q_WB (about W up, counter-clockwise from East).
+double yaw_of(const Eigen::Quaterniond& q_WB) {
+  const Eigen::Matrix3d R = q_WB.toRotationMatrix();
+  return std::atan2(R(1, 0), R(0, 0));
+}
+
+/// Variance of the filter's yaw: the body-frame orientation error along world up.
+double yaw_variance(const FilterState& st) {
+  const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
+  return u.dot(st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) * u);
+}
+
+/// Replaces the yaw of st by yaw_rad with variance sigma^2 (roll and pitch kept).
+/// q <- Rz(d) q = q Exp(d u), u = R^T e_z (world up in B). The world-frame tilt error
+/// is unchanged, so the body-frame error's components normal to u turn by -d about u;
+/// the component along u (yaw) is replaced: theta' = Pi Rot(-d u) theta + yaw noise,
+/// Pi = I - u u^T.
+void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, double accel_bias_sigma) {
+  const double d = wrap_angle(yaw_rad - yaw_of(st.x.q_WB));
+  const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
+  st.x.q_WB = (Eigen::AngleAxisd(d, Eigen::Vector3d::UnitZ()) * st.x.q_WB).normalized();
+  const Eigen::Matrix3d Pi = Eigen::Matrix3d::Identity() - u * u.transpose();
+  ErrorCovariance M = ErrorCovariance::Identity();
+  M.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) =
+      Pi * Eigen::AngleAxisd(-d, u).toRotationMatrix();
+  ErrorCovariance P = M * st.P * M.transpose();
+  P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) += sigma_rad * sigma_rad * u * u.transpose();
+  // The accelerometer bias learned under the wrong yaw is in doubt.
+  constexpr int kA = ErrorIndex::kBa;
+  for (int i = 0; i < 3; ++i) {
+    const double var = std::max(P(kA + i, kA + i), accel_bias_sigma * accel_bias_sigma);
+    P.row(kA + i).setZero();
+    P.col(kA + i).setZero();
+    P(kA + i, kA + i) = var;
+  }
+  st.P = P;
+  symmetrize(st.P);
+}
 
 /// `d` with the configured gravity and its limits never below 3 sigma of the per-sample
 /// sensor noise, so a noisy IMU at rest still counts as at rest.
@@ -29,6 +69,8 @@ StationaryDetectorConfig detector_config(const EstimatorConfig& c) {
 InitializerConfig initializer_config(const EstimatorConfig& c) {
   InitializerConfig i = c.init;
   i.p_BA = c.p_BA;
+  // (A raw magnetometer's samples reach the initialiser only once its online calibration
+  // has converged: add_mag.)
   i.use_magnetometer = i.use_magnetometer && c.mag.enabled;
   i.still = with_noise_floor(i.still, c);
   return i;
@@ -46,7 +88,9 @@ Estimator::Estimator(const EstimatorConfig& config)
       propagator_(config.imu_noise, config.gravity_mps2),
       detector_(detector_config(config)),
       initializer_(initializer_config(config)),
-      history_(history_capacity(config)) {
+      history_(history_capacity(config)),
+      mag_cal_(config.mag.calibration) {
+  if (config_.mag.stored_calibration) mag_cal_.set_prior(*config_.mag.stored_calibration);
   queue_.reserve(config_.max_pending + 256);
   for (int dof = 1; dof <= 6; ++dof) {
     gate_gnss_pos_[dof] = gate(config_.gating.gnss_position, dof);
@@ -117,7 +161,42 @@ void Estimator::add_imu(const ImuSample& s) {
   }
   advance(s, zupt);
   last_imu_ = s;
+  initializer_.add_imu_after_init(s);
+  check_yaw_reset();
   prune();
+}
+
+void Estimator::check_yaw_reset() {
+  const YawResetTuning& c = config_.yaw_reset;
+  const YawGsf& gsf = initializer_.gsf();
+  if (!c.enabled || !gsf.started() || gsf.updates() == gsf_updates_checked_) return;
+  gsf_updates_checked_ = gsf.updates();  // once per GSF update
+  if (gsf.updates() < c.min_gsf_updates) return;
+  const double sigma_gsf = gsf.yaw_sigma();
+  if (!(sigma_gsf < c.max_gsf_sigma_rad)) return;
+  const FilterState& st = history_.back().state;
+  if (last_yaw_reset_ &&
+      to_seconds(st.x.t_ns - last_yaw_reset_->t_ns) < c.min_interval_s)
+    return;
+  const double yaw_f = yaw_of(st.x.q_WB);
+  const double yaw_g = yaw_of(gsf.q_WB());
+  const double sigma_f = std::sqrt(std::max(yaw_variance(st), 0.0));
+  const double diff = std::fabs(wrap_angle(yaw_g - yaw_f));
+  if (diff <= c.min_difference_rad ||
+      diff <= c.n_sigma * std::sqrt(sigma_f * sigma_f + sigma_gsf * sigma_gsf))
+    return;
+  YawResetEvent ev;
+  ev.t_ns = st.x.t_ns;
+  ev.yaw_before_rad = yaw_f;
+  ev.yaw_after_rad = yaw_g;
+  ev.sigma_filter_rad = sigma_f;
+  ev.sigma_gsf_rad = sigma_gsf;
+  last_yaw_reset_ = ev;
+  ++counters_.yaw_resets;
+  Queued q;
+  q.t_ns = st.x.t_ns;
+  q.m = YawReset{yaw_g, sigma_gsf};
+  enqueue(std::move(q));
 }
 
 void Estimator::add_gnss(const GnssFix& fix) {
@@ -132,8 +211,8 @@ void Estimator::add_gnss(const GnssFix& fix) {
 
 void Estimator::add_gnss(const GnssMeasurement& m) {
   if (m.magnetic_variation_rad) gnss_declination_rad_ = m.magnetic_variation_rad;
+  initializer_.add_gnss(m);  // before and after initialisation: the yaw GSF
   if (!initialised()) {
-    initializer_.add_gnss(m);
     ++counters_.measurements_before_init;
     return;
   }
@@ -156,10 +235,34 @@ void Estimator::add_mag(const MagSample& m) {
     return;
   }
   if (!config_.mag.enabled) return;
+  const bool calibrating = config_.mag.calibrate;
   if (!initialised()) {
-    initializer_.add_mag(m, declination_for_mag());
+    // The calibration runs before the filter does, its tilt from the mean specific force
+    // (the detector's window; walking accelerations make it uncertain to ~0.1 rad).
+    if (calibrating && detector_.mean_accel().norm() > 1.0 &&
+        mag_cal_.add(m.m_B, detector_.mean_accel().normalized(), 0.1))
+      ++counters_.mag_calibration_samples;
     ++counters_.measurements_before_init;
+    if (calibrating && !mag_cal_.converged()) {
+      ++counters_.mag_uncalibrated;
+      return;
+    }
+    MagSample c = m;
+    if (calibrating) c.m_B = mag_cal_.corrected(m.m_B);
+    initializer_.add_mag(c, declination_for_mag());
     return;
+  }
+  const Eigen::Vector3d up_B = history_.back().state.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
+  if (calibrating) {
+    const double tilt_sigma = std::sqrt(std::max(
+        history_.back().state.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() -
+            yaw_variance(history_.back().state),
+        1e-6));
+    if (mag_cal_.add(m.m_B, up_B, std::max(tilt_sigma, 0.01))) ++counters_.mag_calibration_samples;
+    if (!mag_cal_.converged()) {
+      ++counters_.mag_uncalibrated;
+      return;
+    }
   }
   const DurationNs period = from_seconds(1.0 / std::max(config_.mag.max_rate_hz, 1e-3));
   if (last_mag_t_ && m.t_ns - *last_mag_t_ < period && m.t_ns >= *last_mag_t_) {
@@ -169,7 +272,21 @@ void Estimator::add_mag(const MagSample& m) {
   last_mag_t_ = m.t_ns;
   Queued q;
   q.t_ns = m.t_ns;
-  q.m = MagMeas{MagHeadingMeasurement{m.t_ns, m.m_B, declination_for_mag()}};
+  MagMeas mm;
+  mm.z = MagHeadingMeasurement{m.t_ns, m.m_B, declination_for_mag()};
+  if (calibrating) {
+    const MagCalibration& cal = mag_cal_.calibration();
+    mm.z.m_B = mag_cal_.corrected(m.m_B);
+    mm.sigma_calibration_rad = mag_cal_.heading_sigma(up_B);
+    mm.ref_norm_uT = cal.field_norm_uT;
+    mm.ref_incl_rad = cal.field_inclination_rad;
+  } else {
+    mm.ref_norm_uT = field_norm_uT_;
+    mm.ref_incl_rad = field_incl_rad_;
+  }
+  if (config_.mag.field_norm_uT) mm.ref_norm_uT = config_.mag.field_norm_uT;
+  if (config_.mag.field_inclination_rad) mm.ref_incl_rad = config_.mag.field_inclination_rad;
+  q.m = mm;
   enqueue(std::move(q));
 }
 
@@ -189,6 +306,7 @@ void Estimator::initialise(const FilterState& state, const ImuSample& imu) {
   s.t_ns = state.x.t_ns;
   last_imu_ = s;
   start(state, s);
+  initializer_.set_gsf_tilt(state.x.q_WB);
   init_method_ = "explicit";
 }
 
@@ -411,15 +529,18 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     const Eigen::Vector3d m_W = st.x.q_WB * m->z.m_B;
     const double norm = m_W.norm();
     const double incl = std::atan2(-m_W.z(), m_W.head<2>().norm());
-    const bool disturbed = (field_norm_uT_ && std::fabs(norm - *field_norm_uT_) >
-                                                  config_.mag.norm_tolerance * *field_norm_uT_) ||
-                           (field_incl_rad_ && std::fabs(incl - *field_incl_rad_) >
-                                                   config_.mag.inclination_tolerance_rad);
+    const bool disturbed =
+        (m->ref_norm_uT && std::fabs(norm - *m->ref_norm_uT) >
+                               config_.mag.norm_tolerance * *m->ref_norm_uT) ||
+        (m->ref_incl_rad &&
+         std::fabs(incl - *m->ref_incl_rad) > config_.mag.inclination_tolerance_rad);
     if (disturbed) {
       set_outcome(q.out1, Outcome::kPrecheck, counters_.mag_heading, record);
       return;
     }
-    const auto lin = linearize_mag_heading(st.x, m->z, config_.mag.noise);
+    MagHeadingNoise noise = config_.mag.noise;
+    noise.sigma_heading_rad = std::hypot(noise.sigma_heading_rad, m->sigma_calibration_rad);
+    const auto lin = linearize_mag_heading(st.x, m->z, noise);
     if (!lin) {
       set_outcome(q.out1, Outcome::kNumerics, counters_.mag_heading, record);
       return;
@@ -429,6 +550,10 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
         q.out1,
         to_outcome(ekf_update(st.x, st.P, *lin, gate_mag_, config_.mag.yaw_only ? &Pi : nullptr)),
         counters_.mag_heading, record);
+    return;
+  }
+  if (const auto* y = std::get_if<YawReset>(&q.m)) {
+    reset_yaw(st, y->yaw_rad, y->sigma_rad, config_.yaw_reset.accel_bias_sigma);
     return;
   }
   if (const auto* p = std::get_if<PoseMeasurement>(&q.m)) {

@@ -176,6 +176,7 @@ EstimatorConfig config_for(const SensorSetup& s) {
   c.mag.noise.sigma_field_uT = s.mag_sigma_uT;
   c.mag.noise.sigma_heading_rad = 0.0;  // the synthetic field has no disturbances
   c.mag.max_rate_hz = s.mag_rate_hz;
+  c.mag.calibrate = false;  // the synthetic magnetometer is calibrated (no hard iron)
   c.gnss.error_correlation_s = 0.0;  // the synthetic GNSS errors are white
   c.gnss.sigma_scale = 1.0;          // and exactly as reported
   return c;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <atomic>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -94,6 +95,9 @@ nlohmann::ordered_json counters_json(const fusion::EstimatorCounters& c) {
           {"measurements_too_old", c.measurements_too_old},
           {"measurements_before_init", c.measurements_before_init},
           {"rewinds", c.rewinds},
+          {"yaw_resets", c.yaw_resets},
+          {"mag_uncalibrated", c.mag_uncalibrated},
+          {"mag_calibration_samples", c.mag_calibration_samples},
           {"gnss_position", upd(c.gnss_position)},
           {"gnss_velocity", upd(c.gnss_velocity)},
           {"mag_heading", upd(c.mag_heading)},
@@ -242,6 +246,17 @@ ReplayResult run_replay(const ReplayOptions& options) {
     j["filter_initialised"] = e->initialised();
     j["filter_init_method"] = e->init_method();
     j["filter_counters"] = counters_json(e->counters());
+    const fusion::MagCalibration& mc = e->mag_calibration();
+    j["mag_calibration"] = {
+        {"converged", mc.converged},
+        {"hard_iron_uT", {mc.hard_iron_uT.x(), mc.hard_iron_uT.y(), mc.hard_iron_uT.z()}},
+        {"hard_iron_sigma_uT",
+         {std::sqrt(mc.hard_iron_cov(0, 0)), std::sqrt(mc.hard_iron_cov(1, 1)),
+          std::sqrt(mc.hard_iron_cov(2, 2))}},
+        {"field_norm_uT", mc.field_norm_uT},
+        {"field_inclination_deg", mc.field_inclination_rad * 180.0 / M_PI},
+        {"residual_rms_uT", mc.residual_rms_uT},
+        {"samples", mc.samples}};
   } else {
     j["filter_initialised"] = false;
   }

@@ -20,6 +20,7 @@
 #include "geoposed/core/samples.hpp"
 #include "geoposed/fusion/estimator_config.hpp"
 #include "geoposed/fusion/history.hpp"
+#include "geoposed/fusion/mag_calibration.hpp"
 #include "geoposed/fusion/pose_update.hpp"
 
 namespace geoposed::fusion {
@@ -46,12 +47,23 @@ struct EstimatorCounters {
   std::uint64_t mag_samples = 0;
   std::uint64_t mag_skipped_rate = 0;
   std::uint64_t mag_rejected_non_finite = 0;
+  std::uint64_t mag_uncalibrated = 0;   ///< not used: the online calibration has not converged
+  std::uint64_t mag_calibration_samples = 0;  ///< samples the online calibration used
   std::uint64_t measurements_too_old = 0;  ///< older than the history
   std::uint64_t measurements_before_init = 0;
   std::uint64_t pending_dropped = 0;
   std::uint64_t rewinds = 0;  ///< late measurements that caused re-processing
   std::uint64_t reprocessed_steps = 0;
+  std::uint64_t yaw_resets = 0;  ///< the filter's yaw replaced by the yaw GSF's
   UpdateCounters gnss_position, gnss_velocity, mag_heading, zupt, zero_rate, pose;
+};
+
+/// The last yaw reset from the yaw GSF (for the daemon's log and status).
+struct YawResetEvent {
+  TimestampNs t_ns = 0;
+  double yaw_before_rad = 0.0;  ///< the filter's yaw (ZYX, about W up)
+  double yaw_after_rad = 0.0;   ///< the GSF's
+  double sigma_filter_rad = 0.0, sigma_gsf_rad = 0.0;
 };
 
 class Estimator {
@@ -84,9 +96,14 @@ class Estimator {
   static PoseEstimate to_pose_estimate(const FilterState& s, bool initialised);
 
   const EstimatorCounters& counters() const { return counters_; }
+  /// The most recent yaw reset (counters().yaw_resets of them so far), if any.
+  const std::optional<YawResetEvent>& last_yaw_reset() const { return last_yaw_reset_; }
   const EstimatorConfig& config() const { return config_; }
   /// How the filter was initialised ("static-mag", "moving-course", "explicit", ...).
   const char* init_method() const { return init_method_; }
+  /// The magnetometer calibration in use (online fit or stored) and its quality: the
+  /// value a service persists across restarts and shows in its status.
+  const MagCalibration& mag_calibration() const { return mag_cal_.calibration(); }
   /// The chi-square gate for `dof` at probability p (cached for dof 1..6).
   double gate(double probability, int dof) const;
   /// IMU samples the history holds (history_s at imu_rate_hz, with a margin): state_at()
@@ -95,12 +112,18 @@ class Estimator {
 
  private:
   struct MagMeas {
-    MagHeadingMeasurement z;
+    MagHeadingMeasurement z;  ///< m_B calibrated
+    double sigma_calibration_rad = 0.0;  ///< heading sigma from the calibration's uncertainty
+    std::optional<double> ref_norm_uT, ref_incl_rad;  ///< disturbance-check reference
+  };
+  struct YawReset {
+    double yaw_rad = 0.0;  ///< the GSF's yaw at the reset time
+    double sigma_rad = 0.0;
   };
   struct Queued {
     TimestampNs t_ns = 0;
     std::uint64_t seq = 0;
-    std::variant<GnssMeasurement, MagMeas, PoseMeasurement> m;
+    std::variant<GnssMeasurement, MagMeas, PoseMeasurement, YawReset> m;
     // Latest outcomes (bookkeeping, updated by const re-processing paths).
     mutable Outcome out1 = Outcome::kNone;  // GNSS position / mag / pose
     mutable Outcome out2 = Outcome::kNone;  // GNSS velocity
@@ -122,6 +145,7 @@ class Estimator {
   bool imu_sane(const ImuSample& s);
   void start(const FilterState& st, const ImuSample& imu);
   void prune();
+  void check_yaw_reset();
   double declination_for_mag() const;
   std::size_t entry_before(TimestampNs t) const;  ///< last entry with t_k < t (t > front)
 
@@ -140,6 +164,9 @@ class Estimator {
   std::optional<double> gnss_declination_rad_;
   std::optional<double> field_norm_uT_, field_incl_rad_;
   const char* init_method_ = "";
+  std::optional<YawResetEvent> last_yaw_reset_;
+  MagCalibrator mag_cal_;
+  int gsf_updates_checked_ = 0;
   double zero_rate_sigma_ = 0.0;
   // Chi-square gates (index = dof, 1..6) at the configured probabilities; 0: no gate.
   double gate_gnss_pos_[7] = {}, gate_gnss_vel_[7] = {}, gate_mag_ = 0, gate_zupt_ = 0,

@@ -9,6 +9,7 @@
 #include "geoposed/fusion/gnss_measurement.hpp"
 #include "geoposed/fusion/imu_propagator.hpp"
 #include "geoposed/fusion/initializer.hpp"
+#include "geoposed/fusion/mag_calibration.hpp"
 #include "geoposed/fusion/mag_heading_update.hpp"
 #include "geoposed/fusion/stationary_detector.hpp"
 
@@ -46,6 +47,18 @@ struct MagTuning {
   std::optional<double> field_inclination_rad;
   /// Use RMC's magnetic variation when the calibration has no declination.
   bool declination_from_gnss = true;
+  /// Estimate the hard iron online (mag_calibration.hpp) and use the heading only once
+  /// that calibration has converged; until then yaw comes from the yaw GSF. For raw
+  /// sensors (IIO on a board, near a car body). false (default): the samples are taken as
+  /// calibrated, as phones deliver them. Not yet the default: on a straight street (the
+  /// canyon-outage scenario) a calibrated sensor cannot show that it is, so the heading
+  /// would wait until the first turn; a stored calibration (below) removes that wait once
+  /// the service persists one (docs/fusion.md).
+  bool calibrate = false;
+  MagCalibrationConfig calibration;
+  /// A stored calibration (the service's state directory) to start from; when it is
+  /// converged the heading is used from the start (also to initialise).
+  std::optional<MagCalibration> stored_calibration;
 };
 
 struct ZuptTuning {
@@ -54,6 +67,23 @@ struct ZuptTuning {
   double sigma_v_mps = 0.02;
   bool zero_rate = true;      ///< also the zero-angular-rate update of the gyro bias
   double max_rate_hz = 10.0;  ///< at most this many ZUPTs per second
+};
+
+/// Reset of the running filter's yaw from the yaw GSF (PX4 EKF2's resetYawToEKFGSF): when
+/// the GSF is confident and the two yaws disagree beyond their combined sigmas, the
+/// filter's yaw (and its variance) is replaced by the GSF's. A wrong initial yaw (a raw
+/// magnetometer, a wrong course assumption) is otherwise never corrected: the EKF's
+/// linearisation cannot pull a yaw back from tens of degrees.
+struct YawResetTuning {
+  bool enabled = true;
+  double max_gsf_sigma_rad = 0.26;  ///< ~15 deg: the GSF must be at least this sure
+  double n_sigma = 3.0;              ///< |yaw_filter - yaw_gsf| > n sqrt(s_f^2 + s_gsf^2)
+  double min_difference_rad = 0.175;  ///< ... and more than ~10 deg
+  double min_interval_s = 5.0;        ///< between resets
+  int min_gsf_updates = 10;           ///< GNSS velocities the GSF has used
+  /// After a reset the accelerometer bias learned under the wrong yaw is in doubt: its
+  /// variance is raised to at least this (and its correlations dropped).
+  double accel_bias_sigma = 0.05;
 };
 
 struct ImuSanity {
@@ -77,6 +107,7 @@ struct EstimatorConfig {
   MagTuning mag;
   ZuptTuning zupt;
   GatingConfig gating;
+  YawResetTuning yaw_reset;
   ImuSanity imu_sanity;
 
   double history_s = 2.0;         ///< how late a measurement may arrive

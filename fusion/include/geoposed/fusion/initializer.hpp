@@ -94,6 +94,15 @@ class Initializer {
   std::optional<double> field_norm_uT() const { return field_norm_; }
   std::optional<double> field_inclination_rad() const { return field_incl_; }
 
+  /// After initialisation the estimator keeps the yaw GSF running (its yaw reset):
+  /// IMU samples go to it through this (GNSS velocities still through add_gnss).
+  void add_imu_after_init(const ImuSample& s) { gsf_.add_imu(s); }
+  /// For an explicit initialisation: the GSF's tilt from the given attitude.
+  void set_gsf_tilt(const Eigen::Quaterniond& q_WB) {
+    if (!gsf_.tilt_set()) gsf_.set_tilt(q_WB.conjugate() * Eigen::Vector3d::UnitZ());
+  }
+  const YawGsf& gsf() const { return gsf_; }
+
  private:
   InitializerConfig config_;
   std::optional<GnssMeasurement> last_fix_;

@@ -1,0 +1,91 @@
+#pragma once
+// Online hard-iron calibration of a magnetometer, with its uncertainty.
+//
+// Model: m_B = R^T m_W + b + n, with b the hard-iron offset (body frame), m_W the local
+// Earth field and R = R(q_WB). Two constraints per sample need only the tilt (world up
+// in B, u = R^T e_z), not the yaw that the magnetometer is meant to give:
+//   sphere:  |m - b|^2 = F^2          ->  2 m.b + k = |m|^2,    k = F^2 - |b|^2
+//   tilt:    (m - b).u = Z_up         ->  u.b + Z_up = m.u,     Z_up = m_W.z (< 0 north)
+// Both are linear in x = (b, k, Z_up): a weighted least-squares fit of normal equations
+// accumulated over samples, with a weak prior (b ~ 0 +- prior_sigma) so that directions
+// the motion has not shown yet stay uncertain instead of singular. The covariance of b
+// is the inverse information scaled by the residuals' chi-square per degree of freedom
+// (at least 1). Samples are thinned (only when the measured vector has moved by
+// min_step_uT since the last one used), because consecutive 50 Hz samples carry the same
+// error; a sample that disagrees with a converged fit by more than gate_uT (a local
+// disturbance: steel, a car) is not used.
+//
+// What matters for the heading is b's component normal to world up (an error along u
+// only changes the vertical field): heading_sigma() is that component's worst-case sigma
+// over the horizontal field. converged() once it is below converged_heading_sigma_rad
+// with enough samples.
+//
+// Soft iron is not estimated (a scale error of s between horizontal axes turns the
+// heading by up to ~s/2 rad); it goes into the heading noise.
+//
+// A plain, deterministic value-holding object: MagCalibration is the value a service can
+// persist and show; a calibrator can be seeded with one (prior).
+
+#include <optional>
+
+#include <Eigen/Core>
+
+namespace geoposed::fusion {
+
+/// A magnetometer calibration and how good it is (a plain value to persist and show).
+struct MagCalibration {
+  Eigen::Vector3d hard_iron_uT = Eigen::Vector3d::Zero();  ///< b, subtracted from m_B
+  Eigen::Matrix3d hard_iron_cov = Eigen::Matrix3d::Identity() * 1e4;  ///< [uT^2]
+  double field_norm_uT = 0.0;          ///< |m_W| of the fit (0: unknown)
+  double field_inclination_rad = 0.0;  ///< below the horizontal, positive north
+  double residual_rms_uT = 0.0;        ///< of the field-norm residual over the fit
+  int samples = 0;                     ///< thinned samples in the fit
+  bool converged = false;
+};
+
+struct MagCalibrationConfig {
+  double sigma_uT = 1.0;        ///< per-sample model error (noise, soft iron, fields)
+  double prior_sigma_uT = 100.0;
+  double min_step_uT = 3.0;       ///< thinning: |m - m_last_used|
+  int min_samples = 40;
+  double converged_heading_sigma_rad = 0.035;  ///< ~2 deg
+  /// Once converged: samples whose field-norm or tilt residual is larger are not used (a
+  /// gate before convergence would lock in an early, poorly determined fit).
+  double gate_uT = 6.0;
+  double min_horizontal_uT = 5.0;
+};
+
+class MagCalibrator {
+ public:
+  explicit MagCalibrator(const MagCalibrationConfig& config = {});
+  /// Seeds the fit with a stored calibration (its covariance as the prior on b).
+  void set_prior(const MagCalibration& c);
+
+  /// A raw sample m_B [uT] and world up in B with its sigma [rad] (the filter's attitude;
+  /// before the filter runs, the mean specific force with a large sigma). Returns true
+  /// when the sample was used in the fit.
+  bool add(const Eigen::Vector3d& m_B, const Eigen::Vector3d& up_B, double tilt_sigma_rad);
+
+  const MagCalibration& calibration() const { return cal_; }
+  bool converged() const { return cal_.converged; }
+  /// Worst-case heading sigma from b's uncertainty normal to up_B [rad].
+  double heading_sigma(const Eigen::Vector3d& up_B) const;
+  /// m_B with the hard iron removed.
+  Eigen::Vector3d corrected(const Eigen::Vector3d& m_B) const { return m_B - cal_.hard_iron_uT; }
+
+ private:
+  void solve();
+
+  using Vec5 = Eigen::Matrix<double, 5, 1>;
+  using Mat5 = Eigen::Matrix<double, 5, 5>;
+  MagCalibrationConfig config_;
+  Mat5 info_ = Mat5::Zero();  ///< A^T W A (+ prior)
+  Vec5 rhs_ = Vec5::Zero();   ///< A^T W y (+ prior)
+  double yy_ = 0.0;           ///< y^T W y (+ prior)
+  int equations_ = 0;
+  std::optional<Eigen::Vector3d> last_used_;
+  Eigen::Vector3d up_sum_ = Eigen::Vector3d::Zero();
+  MagCalibration cal_;
+};
+
+}  // namespace geoposed::fusion

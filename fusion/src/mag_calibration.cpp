@@ -1,0 +1,107 @@
+#include "geoposed/fusion/mag_calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+namespace geoposed::fusion {
+
+MagCalibrator::MagCalibrator(const MagCalibrationConfig& config) : config_(config) {
+  MagCalibration none;
+  none.hard_iron_cov = Eigen::Matrix3d::Identity() * (config_.prior_sigma_uT * config_.prior_sigma_uT);
+  set_prior(none);
+}
+
+void MagCalibrator::set_prior(const MagCalibration& c) {
+  info_.setZero();
+  rhs_.setZero();
+  yy_ = 0.0;
+  equations_ = 0;
+  last_used_.reset();
+  up_sum_.setZero();
+  const Eigen::Matrix3d W = c.hard_iron_cov.inverse();
+  info_.topLeftCorner<3, 3>() = W;
+  rhs_.head<3>() = W * c.hard_iron_uT;
+  yy_ = c.hard_iron_uT.dot(W * c.hard_iron_uT);
+  // Very weak priors on k = F^2 - |b|^2 and Z_up keep the system regular before the
+  // first samples; the first few samples determine both.
+  info_(3, 3) = 1e-12;
+  info_(4, 4) = 1e-8;
+  cal_ = c;
+  cal_.samples = 0;
+  if (c.converged) {
+    // A stored calibration counts as converged from the start; its samples are gone,
+    // its covariance is the prior.
+    cal_.converged = true;
+  }
+}
+
+bool MagCalibrator::add(const Eigen::Vector3d& m_B, const Eigen::Vector3d& up_in,
+                        double tilt_sigma_rad) {
+  if (!m_B.allFinite() || !up_in.allFinite() || up_in.norm() < 0.5) return false;
+  const Eigen::Vector3d u = up_in.normalized();
+  if (last_used_ && (m_B - *last_used_).norm() < config_.min_step_uT) return false;
+  const bool have_fit = cal_.converged && cal_.field_norm_uT > 0.0;
+  const Eigen::Vector3d c = m_B - cal_.hard_iron_uT;
+  if (have_fit) {
+    const double z_up = -cal_.field_norm_uT * std::sin(cal_.field_inclination_rad);
+    const double gate = std::max(config_.gate_uT, 4.0 * cal_.residual_rms_uT);
+    if (std::fabs(c.norm() - cal_.field_norm_uT) > gate || std::fabs(c.dot(u) - z_up) > gate)
+      return false;  // a local disturbance, not the Earth's field
+  }
+  const double F = cal_.field_norm_uT > 0.0 ? cal_.field_norm_uT : std::max(c.norm(), 20.0);
+  // sphere: [2 m, 1, 0] x = |m|^2, sigma ~ 2 F sigma_uT
+  Vec5 a1;
+  a1 << 2.0 * m_B, 1.0, 0.0;
+  const double s1 = 2.0 * F * config_.sigma_uT;
+  const double y1 = m_B.squaredNorm();
+  // tilt: [u, 0, 1] x = m.u, sigma^2 = sigma_uT^2 + (F tilt_sigma)^2
+  Vec5 a2;
+  a2 << u, 0.0, 1.0;
+  const double s2 = std::hypot(config_.sigma_uT, F * tilt_sigma_rad);
+  const double y2 = m_B.dot(u);
+  info_ += a1 * a1.transpose() / (s1 * s1) + a2 * a2.transpose() / (s2 * s2);
+  rhs_ += a1 * y1 / (s1 * s1) + a2 * y2 / (s2 * s2);
+  yy_ += y1 * y1 / (s1 * s1) + y2 * y2 / (s2 * s2);
+  equations_ += 2;
+  last_used_ = m_B;
+  up_sum_ += u;
+  ++cal_.samples;
+  solve();
+  return true;
+}
+
+void MagCalibrator::solve() {
+  const Eigen::LDLT<Mat5> ldlt(info_);
+  if (ldlt.info() != Eigen::Success) return;
+  const Vec5 x = ldlt.solve(rhs_);
+  if (!x.allFinite()) return;
+  const double F2 = x(3) + x.head<3>().squaredNorm();
+  if (!(F2 > 1.0)) return;
+  const double chi2 = std::max(yy_ - x.dot(rhs_), 0.0);
+  const int dof = equations_ - 5;
+  const double scale = dof > 0 ? std::max(1.0, chi2 / dof) : 1.0;
+  const Mat5 cov = ldlt.solve(Mat5::Identity()) * scale;
+  cal_.hard_iron_uT = x.head<3>();
+  cal_.hard_iron_cov = 0.5 * (cov.topLeftCorner<3, 3>() + cov.topLeftCorner<3, 3>().transpose());
+  cal_.field_norm_uT = std::sqrt(F2);
+  cal_.field_inclination_rad = std::asin(std::clamp(-x(4) / cal_.field_norm_uT, -1.0, 1.0));
+  cal_.residual_rms_uT = config_.sigma_uT * std::sqrt(scale);
+  if (!cal_.converged && cal_.samples >= config_.min_samples && up_sum_.norm() > 0.0)
+    cal_.converged = heading_sigma(up_sum_.normalized()) < config_.converged_heading_sigma_rad;
+}
+
+double MagCalibrator::heading_sigma(const Eigen::Vector3d& up_B) const {
+  const double F = cal_.field_norm_uT;
+  const double H = F * std::cos(cal_.field_inclination_rad);
+  if (!(H > config_.min_horizontal_uT)) return M_PI;
+  const Eigen::Vector3d u = up_B.normalized();
+  const Eigen::Matrix3d Pi = Eigen::Matrix3d::Identity() - u * u.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(Pi * cal_.hard_iron_cov * Pi);
+  const double lmax = std::max(es.eigenvalues().maxCoeff(), 0.0);
+  return std::min(std::sqrt(lmax) / H, M_PI);
+}
+
+}  // namespace geoposed::fusion

@@ -1,0 +1,64 @@
+// The running filter's yaw reset from the yaw GSF (YawResetTuning, after PX4 EKF2's
+// resetYawToEKFGSF): a filter started 60 deg off in yaw and confident about it (as a raw
+// magnetometer leaves it) is brought back by the GSF, and the reset is counted.
+
+#include <gtest/gtest.h>
+
+#include "geoposed/fusion/estimator.hpp"
+#include "geoposed/fusion/so3.hpp"
+#include "synthetic.hpp"
+
+namespace geoposed::fusion {
+namespace {
+
+double yaw_error(const FilterState& st, const NominalState& truth) {
+  return std::fabs((truth.q_WB * quat_log(st.x.q_WB.conjugate() * truth.q_WB)).z());
+}
+
+struct Run {
+  double final_yaw_error = 0.0;
+  EstimatorCounters counters;
+  std::optional<YawResetEvent> last;
+};
+
+Run run_from_wrong_yaw(bool reset_enabled) {
+  testing::Trajectory traj;
+  traj.yaw0 = 2.5;
+  traj.radius_m = 8.0;
+  traj.omega = 0.2;
+  testing::SensorSetup s;
+  s.gnss_rate_hz = 1.0;
+  const auto sc = testing::make_scenario(traj, s, 120.0, 23);
+  EstimatorConfig cfg = testing::config_for(s);
+  cfg.mag.enabled = false;
+  cfg.yaw_reset.enabled = reset_enabled;
+  Estimator est(cfg);
+  FilterState st0;
+  st0.x = sc.truth.front();
+  st0.x.q_WB = Eigen::AngleAxisd(60.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()) * st0.x.q_WB;
+  st0.P = testing::initial_covariance(st0.x.q_WB);  // yaw sigma ~3 deg: confidently wrong
+  est.initialise(st0, sc.imu.front());
+  testing::feed(
+      est, sc, [](std::size_t) { return DurationNs{100'000'000}; }, [](std::size_t) {});
+  Run r;
+  r.final_yaw_error = yaw_error(est.state(), sc.truth.back());
+  r.counters = est.counters();
+  r.last = est.last_yaw_reset();
+  return r;
+}
+
+TEST(YawReset, BringsBackAFilterThatStartedSixtyDegreesOff) {
+  const Run with = run_from_wrong_yaw(true);
+  EXPECT_GE(with.counters.yaw_resets, 1u);
+  ASSERT_TRUE(with.last.has_value());
+  EXPECT_GT(std::fabs(wrap_angle(with.last->yaw_after_rad - with.last->yaw_before_rad)),
+            20.0 * M_PI / 180.0);
+  EXPECT_LT(with.final_yaw_error, 6.0 * M_PI / 180.0);
+  // Without the reset the filter never recovers (the wrong yaw poisons the GNSS updates).
+  const Run without = run_from_wrong_yaw(false);
+  EXPECT_EQ(without.counters.yaw_resets, 0u);
+  EXPECT_GT(without.final_yaw_error, 3.0 * with.final_yaw_error);
+}
+
+}  // namespace
+}  // namespace geoposed::fusion
