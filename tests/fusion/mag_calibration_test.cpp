@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <limits>
 #include <random>
+#include <vector>
 
 namespace geoposed::fusion {
 namespace {

@@ -15,13 +15,13 @@ double yaw_error(const FilterState& st, const NominalState& truth) {
   return std::fabs((truth.q_WB * quat_log(st.x.q_WB.conjugate() * truth.q_WB)).z());
 }
 
-struct Run {
+struct ResetRun {
   double final_yaw_error = 0.0;
   EstimatorCounters counters;
   std::optional<YawResetEvent> last;
 };
 
-Run run_from_wrong_yaw(bool reset_enabled) {
+ResetRun run_from_wrong_yaw(bool reset_enabled) {
   testing::Trajectory traj;
   traj.yaw0 = 2.5;
   traj.radius_m = 8.0;
@@ -40,7 +40,7 @@ Run run_from_wrong_yaw(bool reset_enabled) {
   est.initialise(st0, sc.imu.front());
   testing::feed(
       est, sc, [](std::size_t) { return DurationNs{100'000'000}; }, [](std::size_t) {});
-  Run r;
+  ResetRun r;
   r.final_yaw_error = yaw_error(est.state(), sc.truth.back());
   r.counters = est.counters();
   r.last = est.last_yaw_reset();
@@ -48,14 +48,14 @@ Run run_from_wrong_yaw(bool reset_enabled) {
 }
 
 TEST(YawReset, BringsBackAFilterThatStartedSixtyDegreesOff) {
-  const Run with = run_from_wrong_yaw(true);
+  const ResetRun with = run_from_wrong_yaw(true);
   EXPECT_GE(with.counters.yaw_resets, 1u);
   ASSERT_TRUE(with.last.has_value());
   EXPECT_GT(std::fabs(wrap_angle(with.last->yaw_after_rad - with.last->yaw_before_rad)),
             20.0 * M_PI / 180.0);
   EXPECT_LT(with.final_yaw_error, 6.0 * M_PI / 180.0);
   // Without the reset the filter never recovers (the wrong yaw poisons the GNSS updates).
-  const Run without = run_from_wrong_yaw(false);
+  const ResetRun without = run_from_wrong_yaw(false);
   EXPECT_EQ(without.counters.yaw_resets, 0u);
   EXPECT_GT(without.final_yaw_error, 3.0 * with.final_yaw_error);
 }
