@@ -5,6 +5,12 @@ add_subdirectory(pipeline)
 # Each subcommand lives in src/commands/<name>.cpp and registers itself from main.cpp;
 # the command code only parses options and calls the libraries below it.
 add_subdirectory(service)
+add_subdirectory(app)
+
+# Conventions shared by both executables (exit status, usage errors, progress lines).
+add_library(geoposed_cli STATIC src/cli/conventions.cpp src/cli/progress.cpp)
+target_include_directories(geoposed_cli PUBLIC src)
+target_link_libraries(geoposed_cli PUBLIC CLI11::CLI11 PRIVATE geoposed::options)
 
 add_library(geoposed_commands STATIC
   src/commands/session_info.cpp
@@ -12,21 +18,22 @@ add_library(geoposed_commands STATIC
   src/commands/bench.cpp
   src/commands/simulate.cpp
   src/commands/replay.cpp
+  src/commands/replay_progress.cpp
   src/commands/run.cpp
 )
 target_include_directories(geoposed_commands PUBLIC src)
 target_link_libraries(geoposed_commands
-  PUBLIC geoposed::core geoposed::bench geoposed::simulate CLI11::CLI11
+  PUBLIC geoposed::core geoposed::bench geoposed::simulate geoposed_cli CLI11::CLI11
          nlohmann_json::nlohmann_json
-  PRIVATE geoposed::nmea geoposed::drivers geoposed::pipeline geoposed::service spdlog::spdlog
-          fmt::fmt yaml-cpp)
+  PRIVATE geoposed::app geoposed::nmea geoposed::drivers geoposed::pipeline geoposed::service
+          spdlog::spdlog fmt::fmt yaml-cpp)
 target_compile_definitions(geoposed_commands PUBLIC GEOPOSED_VERSION="${PROJECT_VERSION}")
 
 add_executable(geoposed src/main.cpp)
 target_link_libraries(geoposed PRIVATE geoposed_commands spdlog::spdlog)
 
 add_executable(geoposectl src/geoposectl.cpp)
-target_link_libraries(geoposectl PRIVATE geoposed::options geoposed::client CLI11::CLI11
+target_link_libraries(geoposectl PRIVATE geoposed::options geoposed::client geoposed_cli CLI11::CLI11
   nlohmann_json::nlohmann_json)
 target_compile_definitions(geoposectl PRIVATE GEOPOSED_VERSION="${PROJECT_VERSION}")
 

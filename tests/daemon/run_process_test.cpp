@@ -131,7 +131,12 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
     ASSERT_TRUE(st["sensors"].contains(sensor)) << status.out;
     EXPECT_GT(st["sensors"][sensor]["rate_hz"].get<double>(), 0) << status.out;
   }
-  EXPECT_NEAR(st["sensors"]["imu0"]["rate_hz"].get<double>(), 200, 60) << status.out;
+  // rate_hz is samples per second of the host clock between two status reports: what the
+  // rig delivers under this machine's load, not a property to assert. The IMU rate itself
+  // is the samples' stamps (imu_rate_steps above); the count covers every pose seen.
+  EXPECT_GE(st["sensors"]["imu0"]["samples"].get<std::uint64_t>(),
+            static_cast<std::uint64_t>(poses))
+      << status.out;
 
   // SIGHUP: logging.level info -> debug is applied (and logged), status lines at debug
   // level appear from then on.
@@ -151,6 +156,23 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   const int reloading = notify.find("RELOADING=1");
   EXPECT_GE(reloading, 0) << notify.all();
   EXPECT_GT(notify.find("READY=1", reloading), reloading) << notify.all();
+
+  // SIGHUP with a broken file (issue 16): the running configuration is kept, the error
+  // is logged naming the file, line and key, and the service goes on serving.
+  write_file(rig_.dir() / "geoposed.yaml", rig_.config("debug") + "servce: {socket: /x}\n");
+  ASSERT_EQ(::kill(server.pid(), SIGHUP), 0);
+  bool kept = false;
+  for (int i = 0; i < 500 && !kept; ++i) {  // up to 10 s
+    kept = server.err().find("servce: unknown key") != std::string::npos &&
+           server.err().find("keeping the running configuration") != std::string::npos;
+    if (!kept) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_TRUE(kept) << server.err();
+  EXPECT_NE(server.err().find("geoposed.yaml:"), std::string::npos) << server.err();
+  const auto after = run({GEOPOSECTL_BINARY, "--socket", rig_.socket(), "status", "--json"});
+  ASSERT_EQ(after.exit_code, 0) << after.err << server.err();
+  EXPECT_TRUE(json::parse(after.out)["filter_initialised"].get<bool>()) << after.out;
+  EXPECT_EQ(server.wait_exit(0), -1) << "stopped by a broken reload: " << server.err();
 
   // SIGTERM: exit 0, socket removed.
   client.stop(SIGTERM);

@@ -146,6 +146,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
   const auto fuse = [&](const Sample& s) {
     const auto t0 = Clock::now();
     stage.process(s);
+    if (options.status) options.status->update(status_of(stage));
     fusion_busy_s += seconds_since(t0);
   };
 
@@ -184,6 +185,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
   {
     const auto t0 = Clock::now();
     stage.finish();
+    if (options.status) options.status->update(status_of(stage));
     fusion_busy_s += seconds_since(t0);
   }
 

@@ -4,17 +4,25 @@
 
 #include <unistd.h>
 
+#include <fmt/format.h>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <set>
 #include <sstream>
+#include <thread>
 
+#include "cli/conventions.hpp"
+#include "cli/progress.hpp"
 #include "commands.hpp"
 #include "geoposed/bench/batch.hpp"
 #include "geoposed/bench/report.hpp"
 #include "geoposed/core/error.hpp"
+#include "geoposed/simulate/device_profile.hpp"
 
 namespace geoposed::commands {
 namespace {
@@ -31,7 +39,7 @@ struct BenchArgs {
   double max_gap_ms = 50.0;
   bool camera_timeshift = false;
   // batch
-  std::string scenarios, seeds = "1";
+  std::string scenarios, profiles, seeds = "1";
   std::optional<double> duration;
   bool no_slam = false;
   bool no_camera = false;
@@ -40,6 +48,53 @@ struct BenchArgs {
   std::string executable;
   std::optional<double> max_ate_m, max_tilt_deg, max_yaw_deg, min_rtf;
   bool check = false;
+  bool quiet = false;
+};
+
+/// Batch progress lines: the current step of the current run, printed once a second
+/// by a thread of its own (a step runs a child process for many seconds), when
+/// cli::Progress is enabled. on_step is called by the batch on the calling thread.
+class BatchProgress {
+ public:
+  explicit BatchProgress(bool enabled) : progress_("geoposed bench", enabled, std::cerr) {
+    if (enabled) thread_ = std::thread([this] { loop(); });
+  }
+  ~BatchProgress() {
+    {
+      std::lock_guard lock(mutex_);
+      done_ = true;
+    }
+    wake_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+  void on_step(const BatchStep& s) {
+    std::lock_guard lock(mutex_);
+    step_ = s;
+    step_started_ns_ = progress_.elapsed_ns();
+  }
+
+ private:
+  void loop() {
+    std::unique_lock lock(mutex_);
+    while (!done_) {
+      wake_.wait_for(lock, std::chrono::milliseconds(100));
+      if (done_ || step_.runs == 0) continue;
+      progress_.tick([&] {
+        return fmt::format("run {} of {} ({} seed {}): {} for {}, {} elapsed", step_.run + 1,
+                           step_.runs, step_.scenario, step_.seed, step_.what,
+                           cli::format_duration((progress_.elapsed_ns() - step_started_ns_) * 1e-9),
+                           cli::format_duration(progress_.elapsed_ns() * 1e-9));
+      });
+    }
+  }
+
+  cli::Progress progress_;  // used on the thread only (and elapsed_ns under the mutex)
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  BatchStep step_;
+  std::int64_t step_started_ns_ = 0;
+  bool done_ = false;
+  std::thread thread_;
 };
 
 std::vector<double> parse_distances(const std::string& text) {
@@ -111,6 +166,17 @@ int run_bench(const BenchArgs& a) {
       }
       if (seen.insert(s).second) b.scenarios.push_back(s);
     }
+    std::set<std::string> seen_profiles;
+    std::stringstream ps(a.profiles);
+    while (!a.profiles.empty() && std::getline(ps, s, ',')) {
+      try {
+        geoposed::simulate::find_device_profile(s);
+      } catch (const std::invalid_argument& e) {
+        std::cerr << "geoposed bench: --profiles: " << e.what() << '\n';
+        return 2;
+      }
+      if (seen_profiles.insert(s).second) b.profiles.push_back(s);
+    }
     try {
       b.seeds = parse_seeds(a.seeds);
     } catch (const std::invalid_argument& e) {
@@ -127,12 +193,17 @@ int run_bench(const BenchArgs& a) {
         a.executable.empty() ? fs::read_symlink("/proc/self/exe") : fs::path(a.executable);
     b.evaluate = eval;
     b.thresholds = {a.max_ate_m, a.max_tilt_deg, a.max_yaw_deg, a.min_rtf};
-    b.progress = &std::cerr;
+    b.progress = &std::cerr;  // failed runs
+    BatchProgress progress(cli::progress_wanted(a.quiet));
+    b.on_step = [&progress](const BatchStep& s) { progress.on_step(s); };
     const BatchReport report = run_batch(b);
     emit(to_json(report), format_table(report), a);
     if (!report.all_runs_ok()) return 1;
     if (a.check && !report.all_targets_pass()) return 3;
     return 0;
+  } catch (const CLI::ValidationError& e) {  // an option's value (--rpe-distances)
+    std::cerr << "geoposed bench: " << e.what() << "\nSee 'geoposed bench --help'.\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "geoposed bench: " << e.what() << '\n';
     return 1;
@@ -149,7 +220,9 @@ void register_bench(CLI::App& app, int& exit_code) {
   cmd->footer(
       "Single run:  geoposed bench SESSION RESULT_DIR [--align posyaw] [--json FILE]\n"
       "Batch:       geoposed bench --scenarios square-walk,canyon-outage --seeds 1-20 --work DIR\n"
-      "             (runs `simulate` and `replay` for each scenario and seed, then aggregates)\n"
+      "             [--profiles raw-iio,phone,car]\n"
+      "             (runs `simulate` and `replay` for each scenario, profile and seed, then\n"
+      "             aggregates per scenario and profile)\n"
       "Exit status: 0 ok; 1 bad input or a failed run; 2 bad usage; 3 a target failed (--check).");
   auto a = std::make_shared<BenchArgs>();
   cmd->add_option("SESSION", a->session, "Session directory with ground truth");
@@ -168,20 +241,24 @@ void register_bench(CLI::App& app, int& exit_code) {
       "RPE windows of travelled distance in metres, comma separated (default 10,50,100)");
   cmd->add_option("--max-gap-ms", a->max_gap_ms,
                   "Truth samples further apart than this are not interpolated (default 50)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive_number());
   cmd->add_flag("--camera-timeshift", a->camera_timeshift,
                 "camera.tum/keyframes.tum carry raw camera stamps: add timeshift_cam_imu");
   auto* batch = cmd->add_option_group("batch", "Batch mode");
   batch->add_option("--scenarios", a->scenarios, "Scenarios to simulate, comma separated");
+  batch->add_option("--profiles", a->profiles,
+                    "Device profiles, comma separated (raw-iio, phone, car, random): passed to "
+                    "simulate as --profile; results per scenario and profile");
   batch->add_option("--seeds", a->seeds,
                     "Seeds: N, A-B, or a comma-separated list of those (default 1)");
   batch->add_option("--duration", a->duration, "Passed to simulate as --duration S")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive_number());
   batch->add_flag("--no-slam", a->no_slam, "Passed to replay");
   batch->add_flag("--no-camera", a->no_camera, "Passed to simulate: sessions without images");
-  batch->add_option("--pose-rate", a->pose_rate,
-                    "Passed to replay: filter poses also at HZ (default 10 with --no-camera, "
-                    "so that stretches without fixes are evaluated; else 0)")
+  batch
+      ->add_option("--pose-rate", a->pose_rate,
+                   "Passed to replay: filter poses also at HZ (default 10 with --no-camera, "
+                   "so that stretches without fixes are evaluated; else 0)")
       ->check(CLI::Range(0.0, 10000.0));
   batch->add_option("--work", a->work_dir, "Where sessions and outputs go (default ./bench-work)");
   batch->add_option("--geoposed", a->executable,
@@ -192,6 +269,8 @@ void register_bench(CLI::App& app, int& exit_code) {
   batch->add_option("--max-yaw-deg", a->max_yaw_deg, "Target: mean filter yaw error RMS <= D");
   batch->add_option("--min-rtf", a->min_rtf, "Target: mean real-time factor >= F");
   batch->add_flag("--check", a->check, "Exit 3 when an evaluated target fails");
+  batch->add_flag("-q,--quiet", a->quiet,
+                  "No progress lines (they go to stderr once a second when it is a terminal)");
   cmd->callback([a, &exit_code] { exit_code = run_bench(*a); });
 }
 

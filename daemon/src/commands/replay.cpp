@@ -7,18 +7,23 @@
 #include <memory>
 #include <thread>
 
+#include "cli/progress.hpp"
 #include "commands.hpp"
+#include "geoposed/app/configuration.hpp"
+#include "geoposed/app/periodic_status.hpp"
+#include "geoposed/app/publishing_sink.hpp"
+#include "geoposed/app/signals.hpp"
+#include "geoposed/app/status_reporter.hpp"
 #include "geoposed/core/error.hpp"
 #include "geoposed/pipeline/pacer.hpp"
 #include "geoposed/pipeline/pipeline_config.hpp"
 #include "geoposed/pipeline/replay.hpp"
-#include "geoposed/service/config.hpp"
+#include "geoposed/pipeline/status.hpp"
 #include "geoposed/service/logging.hpp"
 #include "geoposed/service/notifier.hpp"
 #include "geoposed/service/publisher.hpp"
 #include "latency_trace.hpp"
-#include "publishing_sink.hpp"
-#include "signals.hpp"
+#include "replay_progress.hpp"
 
 namespace geoposed::commands {
 namespace {
@@ -37,6 +42,7 @@ struct ReplayArgs {
   bool no_slam = false;
   bool sequential = false;
   bool imu_poses = false;
+  bool quiet = false;
 };
 
 /// Clients counted by --wait-clients: pose-socket clients that subscribed to something,
@@ -102,8 +108,9 @@ int run_replay_command(const ReplayArgs& a) {
     bool serve = !a.socket.empty() || !a.gpsd.empty();
     std::string log_level = "info";
     if (!a.config.empty()) {
-      const service::ServiceConfig sc = service::load_service_config(a.config);
-      const pipeline::PipelineConfig pl = pipeline::load_pipeline_config(a.config);
+      const app::Configuration config = app::load_configuration(a.config);  // read once
+      const service::ServiceConfig& sc = config.service;
+      const pipeline::PipelineConfig& pl = config.pipeline;
       log_level = sc.log_level;
       pc = sc.publisher;
       if (!sc.socket_given) pc.socket_path.clear();
@@ -139,6 +146,10 @@ int run_replay_command(const ReplayArgs& a) {
     std::unique_ptr<service::Publisher> publisher;
     std::unique_ptr<PublishingSink> publishing;
     service::Notifier notifier;
+    // Status for clients (geoposectl status) from the pipeline's counters, made by the
+    // same StatusReporter as `run`'s: the fusion thread keeps the board up to date.
+    pipeline::StatusBoard status_board;
+    std::unique_ptr<app::PeriodicStatus> status;
     if (serve) {
       const SessionLayout layout = open_session(o.session);  // fail before serving
       pc.software_version = GEOPOSED_VERSION;
@@ -160,6 +171,14 @@ int run_replay_command(const ReplayArgs& a) {
           *publisher, notifier, layout.metadata.origin ? layout.metadata.origin : o.config_origin);
       o.extra_sinks.push_back(publishing.get());
       notifier.status("replaying " + a.session);
+      o.status = &status_board;
+      status = std::make_unique<app::PeriodicStatus>(
+          *publisher, status_board,
+          app::StatusReporter(
+              app::replay_sensors(layout.has(StreamId::kImu0), layout.has(StreamId::kMag0),
+                                  layout.has(StreamId::kGnss0), layout.has(StreamId::kPps0)),
+              std::chrono::steady_clock::now()),
+          pc.status_period_s);
     }
     std::unique_ptr<LatencyTrace> trace;
     if (!a.latency_trace.empty()) {
@@ -168,11 +187,23 @@ int run_replay_command(const ReplayArgs& a) {
       o.extra_sinks.insert(o.extra_sinks.begin(), trace.get());
       o.on_enqueue = [t = trace.get()](const Sample& s) { t->on_enqueue(s); };
     }
+    // Progress lines on a terminal (not --quiet): session time read, of how much, speed.
+    cli::Progress progress("geoposed replay", cli::progress_wanted(a.quiet), std::cerr);
+    std::unique_ptr<ReplayProgress> replay_progress;
+    if (progress.enabled()) {
+      replay_progress =
+          std::make_unique<ReplayProgress>(progress, session_end_ns(open_session(o.session)));
+      o.on_enqueue = [p = replay_progress.get(), trace = std::move(o.on_enqueue)](const Sample& s) {
+        if (trace) trace(s);
+        p->on_sample(s);
+      };
+    }
     const pipeline::ReplayResult r = pipeline::run_replay(o);
     if (signals.stopped())
       std::cerr << "geoposed replay: stopped by a signal (" << signal_name(signals.signal())
                 << "); the results cover the samples read\n";
     if (trace) trace->write(a.latency_trace);
+    if (status) status->stop();  // publishes the final status
     if (publisher) {
       notifier.status("replay finished");
       if (a.linger_s > 0) linger(*publisher, a.linger_s, signals.stop());
@@ -230,6 +261,8 @@ void register_replay(CLI::App& app, int& exit_code) {
                   "Write FILE (CSV t_ns,enqueued_ns,pose_ns, CLOCK_MONOTONIC): when each "
                   "IMU sample entered the pipeline and when its pose was handed to the "
                   "publisher");
+  cmd->add_flag("-q,--quiet", args->quiet,
+                "No progress lines (they go to stderr once a second when it is a terminal)");
   cmd->callback([args, &exit_code] { exit_code = run_replay_command(*args); });
 }
 
