@@ -21,6 +21,8 @@ void MagCalibrator::set_prior(const MagCalibration& c) {
   equations_ = 0;
   last_used_.reset();
   up_sum_.setZero();
+  m_sum_.setZero();
+  mm_sum_.setZero();
   const Eigen::Matrix3d W = c.hard_iron_cov.inverse();
   info_.topLeftCorner<3, 3>() = W;
   rhs_.head<3>() = W * c.hard_iron_uT;
@@ -68,6 +70,8 @@ bool MagCalibrator::add(const Eigen::Vector3d& m_B, const Eigen::Vector3d& up_in
   equations_ += 2;
   last_used_ = m_B;
   up_sum_ += u;
+  m_sum_ += m_B;
+  mm_sum_ += m_B * m_B.transpose();
   ++cal_.samples;
   solve();
   return true;
@@ -84,10 +88,37 @@ void MagCalibrator::solve() {
   const int dof = equations_ - 5;
   const double scale = dof > 0 ? std::max(1.0, chi2 / dof) : 1.0;
   const Mat5 cov = ldlt.solve(Mat5::Identity()) * scale;
+  Eigen::Matrix3d cov_b = 0.5 * (cov.topLeftCorner<3, 3>() + cov.topLeftCorner<3, 3>().transpose());
+  const double F = std::sqrt(F2);
+  const double incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
+  // Directions the samples do not spread along (module comment): b's variance there is
+  // what the field-strength prior allows for the vertical field given the horizontal one.
+  const double n = cal_.samples;
+  const Eigen::Vector3d mean = m_sum_ / n;
+  const Eigen::Matrix3d scatter = mm_sum_ / n - mean * mean.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(0.5 * (scatter + scatter.transpose()));
+  const double min_var = std::pow(config_.min_spread_sigmas * config_.sigma_uT, 2);
+  const double H = F * std::cos(incl);
+  double unobservable_var = config_.prior_sigma_uT * config_.prior_sigma_uT;
+  if (H < config_.field_max_uT) {
+    const double z_lo = std::sqrt(std::max(config_.field_min_uT * config_.field_min_uT - H * H, 0.0));
+    const double z_hi = std::sqrt(config_.field_max_uT * config_.field_max_uT - H * H);
+    unobservable_var = (z_hi - z_lo) * (z_hi - z_lo) / 12.0;  // uniform over the range
+  }
+  cal_.observable_axes = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (es.eigenvalues()(i) >= min_var) {
+      ++cal_.observable_axes;
+      continue;
+    }
+    const Eigen::Vector3d e = es.eigenvectors().col(i);
+    cov_b += std::max(unobservable_var - e.dot(cov_b * e), 0.0) * e * e.transpose();
+  }
+  cal_.field_determined = cal_.observable_axes == 3;
   cal_.hard_iron_uT = x.head<3>();
-  cal_.hard_iron_cov = 0.5 * (cov.topLeftCorner<3, 3>() + cov.topLeftCorner<3, 3>().transpose());
-  cal_.field_norm_uT = std::sqrt(F2);
-  cal_.field_inclination_rad = std::asin(std::clamp(-x(4) / cal_.field_norm_uT, -1.0, 1.0));
+  cal_.hard_iron_cov = cov_b;
+  cal_.field_norm_uT = F;
+  cal_.field_inclination_rad = incl;
   cal_.residual_rms_uT = config_.sigma_uT * std::sqrt(scale);
   if (!cal_.converged && cal_.samples >= config_.min_samples && up_sum_.norm() > 0.0)
     cal_.converged = heading_sigma(up_sum_.normalized()) < config_.converged_heading_sigma_rad;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <limits>
 #include <random>
@@ -19,8 +20,10 @@ struct Sample {
 
 // A device held at a fixed tilt turning about the vertical by `turn_rad` in total, its
 // tilt wobbling by ~3 deg; the field of Graz (48.5 uT, 64 deg inclination).
+// With tumble_rad, the device also turns about its own x axis by that much in total (a
+// hand that rotates the device in all directions, as a figure-eight calibration does).
 std::vector<Sample> walk(const Eigen::Vector3d& b, double turn_rad, int n, unsigned seed,
-                         double noise_uT = 0.4) {
+                         double noise_uT = 0.4, double tumble_rad = 0.0) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> N(0.0, 1.0);
   const double incl = 64.0 * M_PI / 180.0, F = 48.5;
@@ -32,7 +35,8 @@ std::vector<Sample> walk(const Eigen::Vector3d& b, double turn_rad, int n, unsig
     const double yaw = turn_rad * i / n;
     const Eigen::Quaterniond q_WB =
         Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-        Eigen::AngleAxisd(0.05 * std::sin(0.37 * i), Eigen::Vector3d::UnitX()) * mount;
+        Eigen::AngleAxisd(0.05 * std::sin(0.37 * i), Eigen::Vector3d::UnitX()) * mount *
+        Eigen::AngleAxisd(tumble_rad * i / n, Eigen::Vector3d::UnitX());
     Sample s;
     s.m_B = q_WB.conjugate() * m_W + b + noise_uT * Eigen::Vector3d(N(rng), N(rng), N(rng));
     s.up_B = q_WB.conjugate() * Eigen::Vector3d::UnitZ();
@@ -41,23 +45,61 @@ std::vector<Sample> walk(const Eigen::Vector3d& b, double turn_rad, int n, unsig
   return out;
 }
 
-// DISABLED (fails, open): with rotation about one axis only, b along that axis and the
-// inclination are not determined (the fit is 16 uT off along up; harmless for the heading,
-// but the reported covariance does not cover it). Needs a field-strength prior or a check
-// on the normal direction only.
-TEST(MagCalibration, DISABLED_FindsARawSensorsHardIronFromAFullTurnWithItsUncertainty) {
+// The error of b normal to up: what the heading depends on.
+Eigen::Vector3d horizontal(const Eigen::Vector3d& e, const Eigen::Vector3d& up_B) {
+  const Eigen::Vector3d u = up_B.normalized();
+  return e - e.dot(u) * u;
+}
+
+double mahalanobis2(const Eigen::Vector3d& e, const Eigen::Matrix3d& cov) {
+  return e.dot(cov.ldlt().solve(e));
+}
+
+// Turning about the vertical only (a walker): the centre of the circle is found, b along
+// the turn's axis is not (nor the field's norm and inclination). The calibration says so:
+// two observable axes, the field not determined, a covariance that covers the error along
+// up, and still a heading sigma below 2 deg at the walker's tilt.
+TEST(MagCalibration, ATurnAboutTheVerticalFindsTheHorizontalHardIronAndSaysTheRestIsUnknown) {
   const Eigen::Vector3d b(35.0, -22.0, 48.0);
   MagCalibrator cal;
-  for (const Sample& s : walk(b, 2.0 * M_PI, 2000, 3)) cal.add(s.m_B, s.up_B, 0.01);
+  const std::vector<Sample> samples = walk(b, 2.0 * M_PI, 2000, 3);
+  for (const Sample& s : samples) cal.add(s.m_B, s.up_B, 0.01);
+  ASSERT_TRUE(cal.converged());
+  const MagCalibration& c = cal.calibration();
+  const Eigen::Vector3d up = samples.front().up_B;
+  const Eigen::Vector3d e = c.hard_iron_uT - b;
+  EXPECT_LT(horizontal(e, up).norm(), 1.0) << c.hard_iron_uT.transpose();
+  EXPECT_EQ(c.observable_axes, 2);
+  EXPECT_FALSE(c.field_determined);
+  // The error is inside its reported 3 sigma (Mahalanobis distance for 3 dof) ...
+  EXPECT_LT(mahalanobis2(e, c.hard_iron_cov), 3.0 * 3.0 * 3.0);
+  // ... because the covariance is wide along up (the field-strength prior), not because
+  // the fit found it.
+  EXPECT_GT(std::sqrt(up.dot(c.hard_iron_cov * up)), 10.0);
+  EXPECT_LT(cal.heading_sigma(up), 0.035);
+  // Tilted 30 deg away from the circle's axis, the unknown component turns the heading:
+  // the calibration's heading sigma says so.
+  const Eigen::Vector3d tilted =
+      Eigen::AngleAxisd(0.5, up.unitOrthogonal()).toRotationMatrix() * up;
+  EXPECT_GT(cal.heading_sigma(tilted), 0.2);
+}
+
+// Turning about all axes determines all of b, the field's norm and its inclination.
+TEST(MagCalibration, TurningInAllDirectionsFindsTheWholeHardIronAndTheField) {
+  const Eigen::Vector3d b(35.0, -22.0, 48.0);
+  MagCalibrator cal;
+  const std::vector<Sample> samples = walk(b, 2.0 * M_PI, 2000, 3, 0.4, 3.0 * M_PI);
+  for (const Sample& s : samples) cal.add(s.m_B, s.up_B, 0.01);
   ASSERT_TRUE(cal.converged());
   const MagCalibration& c = cal.calibration();
   const Eigen::Vector3d e = c.hard_iron_uT - b;
+  EXPECT_EQ(c.observable_axes, 3);
+  EXPECT_TRUE(c.field_determined);
   EXPECT_LT(e.norm(), 1.0) << c.hard_iron_uT.transpose();
-  // The error is inside its reported 3 sigma (Mahalanobis distance for 3 dof).
-  EXPECT_LT(e.dot(c.hard_iron_cov.ldlt().solve(e)), 3.0 * 3.0 * 3.0);
+  EXPECT_LT(mahalanobis2(e, c.hard_iron_cov), 3.0 * 3.0 * 3.0);
+  EXPECT_LT(std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c.hard_iron_cov).eigenvalues().maxCoeff()), 2.0);
   EXPECT_NEAR(c.field_norm_uT, 48.5, 1.0);
   EXPECT_NEAR(c.field_inclination_rad, 64.0 * M_PI / 180.0, 0.03);
-  EXPECT_LT(cal.heading_sigma(walk(b, 0.0, 1, 1)[0].up_B), 0.035);
 }
 
 TEST(MagCalibration, StaysUnconvergedWithoutRotationAndWhenTooFewSamples) {
@@ -71,17 +113,21 @@ TEST(MagCalibration, StaysUnconvergedWithoutRotationAndWhenTooFewSamples) {
   EXPECT_FALSE(few.converged());
 }
 
-// DISABLED (fails, open): same degeneracy, the fit is 16 uT off along up.
-TEST(MagCalibration, DISABLED_IgnoresALocalDisturbanceOnceConverged) {
+// Once converged, samples with a local disturbance (steel nearby) are not used, and the
+// fit stays where it was.
+TEST(MagCalibration, IgnoresALocalDisturbanceOnceConverged) {
   const Eigen::Vector3d b(-12.0, 30.0, 5.0);
   MagCalibrator cal;
   for (const Sample& s : walk(b, 2.0 * M_PI, 1000, 6)) cal.add(s.m_B, s.up_B, 0.01);
   ASSERT_TRUE(cal.converged());
+  const Eigen::Vector3d before = cal.calibration().hard_iron_uT;
   int used = 0;
-  for (const Sample& s : walk(b, 2.0 * M_PI, 500, 7))
+  const std::vector<Sample> disturbed = walk(b, 2.0 * M_PI, 500, 7);
+  for (const Sample& s : disturbed)
     used += cal.add(s.m_B + Eigen::Vector3d(15.0, 0.0, -10.0), s.up_B, 0.01) ? 1 : 0;
   EXPECT_EQ(used, 0);
-  EXPECT_LT((cal.calibration().hard_iron_uT - b).norm(), 1.0);
+  EXPECT_EQ(cal.calibration().hard_iron_uT, before);
+  EXPECT_LT(horizontal(cal.calibration().hard_iron_uT - b, disturbed.front().up_B).norm(), 1.0);
 }
 
 TEST(MagCalibration, AStoredConvergedCalibrationIsUsedFromTheStart) {

@@ -15,10 +15,25 @@
 // error; a sample that disagrees with a converged fit by more than gate_uT (a local
 // disturbance: steel, a car) is not used.
 //
+// Observability: a direction of b is determined only if the samples' measured vectors
+// spread along it by well more than their noise. Turning about one axis only (a walker,
+// a car) puts the samples on a circle: b along that axis (the mean up), the field norm and
+// the inclination are then not determined, and the linear fit along it is biased (the
+// regressors carry the noise: errors in variables) while its information matrix looks
+// confident. So the samples' scatter is kept, and along each of its eigenvectors whose
+// spread is below min_spread_sigmas * sigma_uT the covariance of b gets the variance a
+// field-strength prior allows (the Earth's field is field_min_uT..field_max_uT; with the
+// horizontal field H, which the circle does determine, the vertical field and so b along
+// that axis are known only within that range). observable_axes() says how many
+// directions are determined, field_determined whether all three are.
+//
 // What matters for the heading is b's component normal to world up (an error along u
-// only changes the vertical field): heading_sigma() is that component's worst-case sigma
-// over the horizontal field. converged() once it is below converged_heading_sigma_rad
-// with enough samples.
+// only changes the vertical field, as long as the device stays at that tilt):
+// heading_sigma() is that component's worst-case sigma over the horizontal field, at the
+// given up (a device tilted away from the circle's axis sees the undetermined component
+// too). converged() once it is below converged_heading_sigma_rad at the samples' mean up
+// with enough samples: the heading may be used once the horizontal components it needs
+// are known, before the vertical one is.
 //
 // Soft iron is not estimated (a scale error of s between horizontal axes turns the
 // heading by up to ~s/2 rad); it goes into the heading noise.
@@ -40,6 +55,11 @@ struct MagCalibration {
   double field_inclination_rad = 0.0;  ///< below the horizontal, positive north
   double residual_rms_uT = 0.0;        ///< of the field-norm residual over the fit
   int samples = 0;                     ///< thinned samples in the fit
+  int observable_axes = 0;             ///< directions of b the samples' spread determines
+  /// All three determined: field_norm_uT and field_inclination_rad are the Earth field's.
+  /// Otherwise they are the fit's apparent values (self-consistent for the disturbance
+  /// check at the tilts seen so far, not the true field).
+  bool field_determined = false;
   bool converged = false;
 };
 
@@ -53,6 +73,12 @@ struct MagCalibrationConfig {
   /// gate before convergence would lock in an early, poorly determined fit).
   double gate_uT = 6.0;
   double min_horizontal_uT = 5.0;
+  /// A direction is determined when the samples' spread (std) along it is at least this
+  /// many sigma_uT.
+  double min_spread_sigmas = 3.0;
+  /// Field-strength prior (the Earth's surface field): bounds b along a direction the
+  /// samples do not determine.
+  double field_min_uT = 22.0, field_max_uT = 67.0;
 };
 
 class MagCalibrator {
@@ -85,6 +111,8 @@ class MagCalibrator {
   int equations_ = 0;
   std::optional<Eigen::Vector3d> last_used_;
   Eigen::Vector3d up_sum_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d m_sum_ = Eigen::Vector3d::Zero();  ///< scatter of the used samples
+  Eigen::Matrix3d mm_sum_ = Eigen::Matrix3d::Zero();
   MagCalibration cal_;
 };
 
