@@ -30,7 +30,7 @@ double yaw_variance(const FilterState& st) {
 /// is unchanged, so the body-frame error's components normal to u turn by -d about u;
 /// the component along u (yaw) is replaced: theta' = Pi Rot(-d u) theta + yaw noise,
 /// Pi = I - u u^T.
-void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, double accel_bias_sigma) {
+void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, const YawResetTuning& c) {
   const double d = wrap_angle(yaw_rad - yaw_of(st.x.q_WB));
   const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
   st.x.q_WB = (Eigen::AngleAxisd(d, Eigen::Vector3d::UnitZ()) * st.x.q_WB).normalized();
@@ -40,14 +40,19 @@ void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, double accel_b
       Pi * Eigen::AngleAxisd(-d, u).toRotationMatrix();
   ErrorCovariance P = M * st.P * M.transpose();
   P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) += sigma_rad * sigma_rad * u * u.transpose();
-  // The accelerometer bias learned under the wrong yaw is in doubt.
-  constexpr int kA = ErrorIndex::kBa;
-  for (int i = 0; i < 3; ++i) {
-    const double var = std::max(P(kA + i, kA + i), accel_bias_sigma * accel_bias_sigma);
-    P.row(kA + i).setZero();
-    P.col(kA + i).setZero();
-    P(kA + i, kA + i) = var;
-  }
+  // The accelerometer bias, velocity and position learned under the wrong yaw are in
+  // doubt: their variances are raised and their correlations dropped.
+  const auto loosen = [&P](int first, double sigma) {
+    for (int i = first; i < first + 3; ++i) {
+      const double var = std::max(P(i, i), sigma * sigma);
+      P.row(i).setZero();
+      P.col(i).setZero();
+      P(i, i) = var;
+    }
+  };
+  loosen(ErrorIndex::kBa, c.accel_bias_sigma);
+  loosen(ErrorIndex::kV, c.velocity_sigma_mps);
+  loosen(ErrorIndex::kP, c.position_sigma_m);
   st.P = P;
   symmetrize(st.P);
 }
@@ -167,24 +172,31 @@ void Estimator::add_imu(const ImuSample& s) {
 }
 
 void Estimator::check_yaw_reset() {
+  // PX4 EKF2 (resetYawToEKFGSF / isYawFailure): the GSF must be active and confident, the
+  // filter's yaw off by more than 25 deg and beyond both sigmas; here also for persist_s
+  // of GSF updates (PX4 waits for 1 s of failing velocity fusion), at most max_resets
+  // times, min_interval_s apart.
   const YawResetTuning& c = config_.yaw_reset;
   const YawGsf& gsf = initializer_.gsf();
   if (!c.enabled || !gsf.started() || gsf.updates() == gsf_updates_checked_) return;
   gsf_updates_checked_ = gsf.updates();  // once per GSF update
-  if (gsf.updates() < c.min_gsf_updates) return;
-  const double sigma_gsf = gsf.yaw_sigma();
-  if (!(sigma_gsf < c.max_gsf_sigma_rad)) return;
   const FilterState& st = history_.back().state;
-  if (last_yaw_reset_ &&
-      to_seconds(st.x.t_ns - last_yaw_reset_->t_ns) < c.min_interval_s)
-    return;
+  const double sigma_gsf = gsf.yaw_sigma();
   const double yaw_f = yaw_of(st.x.q_WB);
   const double yaw_g = yaw_of(gsf.q_WB());
   const double sigma_f = std::sqrt(std::max(yaw_variance(st), 0.0));
   const double diff = std::fabs(wrap_angle(yaw_g - yaw_f));
-  if (diff <= c.min_difference_rad ||
-      diff <= c.n_sigma * std::sqrt(sigma_f * sigma_f + sigma_gsf * sigma_gsf))
+  const bool failure = gsf.updates() >= c.min_gsf_updates && sigma_gsf < c.max_gsf_sigma_rad &&
+                       diff > c.min_difference_rad &&
+                       diff > c.n_sigma * std::sqrt(sigma_f * sigma_f + sigma_gsf * sigma_gsf);
+  if (!failure) {
+    yaw_failure_since_.reset();
     return;
+  }
+  if (!yaw_failure_since_) yaw_failure_since_ = st.x.t_ns;
+  if (to_seconds(st.x.t_ns - *yaw_failure_since_) < c.persist_s) return;
+  if (counters_.yaw_resets >= static_cast<std::uint64_t>(std::max(c.max_resets, 0))) return;
+  if (last_yaw_reset_ && to_seconds(st.x.t_ns - last_yaw_reset_->t_ns) < c.min_interval_s) return;
   YawResetEvent ev;
   ev.t_ns = st.x.t_ns;
   ev.yaw_before_rad = yaw_f;
@@ -192,7 +204,15 @@ void Estimator::check_yaw_reset() {
   ev.sigma_filter_rad = sigma_f;
   ev.sigma_gsf_rad = sigma_gsf;
   last_yaw_reset_ = ev;
+  yaw_failure_since_.reset();
   ++counters_.yaw_resets;
+  // As PX4 does (mag_fault), the magnetometer heading stops: it is what put the yaw there
+  // (or cannot keep it right). An online calibration that converges on new samples after
+  // the reset brings it back.
+  if (config_.mag.enabled) {
+    mag_stopped_ = true;
+    if (config_.mag.calibrate) mag_cal_ = MagCalibrator(config_.mag.calibration);
+  }
   Queued q;
   q.t_ns = st.x.t_ns;
   q.m = YawReset{yaw_g, sigma_gsf};
@@ -263,6 +283,11 @@ void Estimator::add_mag(const MagSample& m) {
       ++counters_.mag_uncalibrated;
       return;
     }
+    mag_stopped_ = false;  // a calibration from samples after the reset
+  }
+  if (mag_stopped_) {
+    ++counters_.mag_after_yaw_reset;
+    return;
   }
   const DurationNs period = from_seconds(1.0 / std::max(config_.mag.max_rate_hz, 1e-3));
   if (last_mag_t_ && m.t_ns - *last_mag_t_ < period && m.t_ns >= *last_mag_t_) {
@@ -553,7 +578,7 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     return;
   }
   if (const auto* y = std::get_if<YawReset>(&q.m)) {
-    reset_yaw(st, y->yaw_rad, y->sigma_rad, config_.yaw_reset.accel_bias_sigma);
+    reset_yaw(st, y->yaw_rad, y->sigma_rad, config_.yaw_reset);
     return;
   }
   if (const auto* p = std::get_if<PoseMeasurement>(&q.m)) {

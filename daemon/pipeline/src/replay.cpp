@@ -96,6 +96,7 @@ nlohmann::ordered_json counters_json(const fusion::EstimatorCounters& c) {
           {"measurements_before_init", c.measurements_before_init},
           {"rewinds", c.rewinds},
           {"yaw_resets", c.yaw_resets},
+          {"mag_after_yaw_reset", c.mag_after_yaw_reset},
           {"mag_uncalibrated", c.mag_uncalibrated},
           {"mag_calibration_samples", c.mag_calibration_samples},
           {"gnss_position", upd(c.gnss_position)},

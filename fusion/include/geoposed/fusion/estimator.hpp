@@ -55,6 +55,7 @@ struct EstimatorCounters {
   std::uint64_t rewinds = 0;  ///< late measurements that caused re-processing
   std::uint64_t reprocessed_steps = 0;
   std::uint64_t yaw_resets = 0;  ///< the filter's yaw replaced by the yaw GSF's
+  std::uint64_t mag_after_yaw_reset = 0;  ///< not used: a yaw reset stopped the heading
   UpdateCounters gnss_position, gnss_velocity, mag_heading, zupt, zero_rate, pose;
 };
 
@@ -98,6 +99,8 @@ class Estimator {
   const EstimatorCounters& counters() const { return counters_; }
   /// The most recent yaw reset (counters().yaw_resets of them so far), if any.
   const std::optional<YawResetEvent>& last_yaw_reset() const { return last_yaw_reset_; }
+  /// The yaw GSF that runs alongside (the reset's reference), for status and tests.
+  const YawGsf& yaw_gsf() const { return initializer_.gsf(); }
   const EstimatorConfig& config() const { return config_; }
   /// How the filter was initialised ("static-mag", "moving-course", "explicit", ...).
   const char* init_method() const { return init_method_; }
@@ -167,6 +170,8 @@ class Estimator {
   std::optional<YawResetEvent> last_yaw_reset_;
   MagCalibrator mag_cal_;
   int gsf_updates_checked_ = 0;
+  std::optional<TimestampNs> yaw_failure_since_;  ///< the GSF disagrees since then
+  bool mag_stopped_ = false;  ///< a yaw reset stopped the heading (until a calibration converges)
   double zero_rate_sigma_ = 0.0;
   // Chi-square gates (index = dof, 1..6) at the configured probabilities; 0: no gate.
   double gate_gnss_pos_[7] = {}, gate_gnss_vel_[7] = {}, gate_mag_ = 0, gate_zupt_ = 0,

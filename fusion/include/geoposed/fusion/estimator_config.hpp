@@ -69,21 +69,33 @@ struct ZuptTuning {
   double max_rate_hz = 10.0;  ///< at most this many ZUPTs per second
 };
 
-/// Reset of the running filter's yaw from the yaw GSF (PX4 EKF2's resetYawToEKFGSF): when
-/// the GSF is confident and the two yaws disagree beyond their combined sigmas, the
-/// filter's yaw (and its variance) is replaced by the GSF's. A wrong initial yaw (a raw
-/// magnetometer, a wrong course assumption) is otherwise never corrected: the EKF's
-/// linearisation cannot pull a yaw back from tens of degrees.
+/// Reset of the running filter's yaw from the yaw GSF (PX4 EKF2's resetYawToEKFGSF, its
+/// emergency yaw reset): when the GSF is confident and the two yaws disagree beyond their
+/// combined sigmas and beyond PX4's 25 deg, the filter's yaw (and its variance) is
+/// replaced by the GSF's. A wrong yaw (a raw magnetometer, a wrong initial assumption) is
+/// otherwise never corrected: the EKF's linearisation cannot pull a yaw back from tens of
+/// degrees, and a confident wrong heading keeps it there. As in PX4, the magnetometer
+/// heading stops after a reset (it would drag the yaw back) unless an online calibration
+/// converges afterwards, and at most max_resets happen.
 struct YawResetTuning {
   bool enabled = true;
-  double max_gsf_sigma_rad = 0.26;  ///< ~15 deg: the GSF must be at least this sure
+  double max_gsf_sigma_rad = 0.26;  ///< ~15 deg (EKFGSF_yaw_err_max): the GSF must be this sure
   double n_sigma = 3.0;              ///< |yaw_filter - yaw_gsf| > n sqrt(s_f^2 + s_gsf^2)
-  double min_difference_rad = 0.175;  ///< ... and more than ~10 deg
+  double min_difference_rad = 0.436;  ///< ... and more than 25 deg (PX4's isYawFailure)
+  /// ... for this long (every GSF update in between agreeing), so that one GSF update
+  /// after a gait transient does not reset (PX4: EKFGSF_reset_delay, 1 s, with failing
+  /// velocity fusion).
+  double persist_s = 2.0;
   double min_interval_s = 5.0;        ///< between resets
+  int max_resets = 3;                 ///< per session (PX4: EKFGSF_reset_count_limit)
   int min_gsf_updates = 10;           ///< GNSS velocities the GSF has used
   /// After a reset the accelerometer bias learned under the wrong yaw is in doubt: its
   /// variance is raised to at least this (and its correlations dropped).
   double accel_bias_sigma = 0.05;
+  /// ... and so are the velocity and position (PX4 resets both to GNSS): their variances
+  /// are raised to at least these.
+  double velocity_sigma_mps = 0.5;
+  double position_sigma_m = 3.0;
 };
 
 struct ImuSanity {
