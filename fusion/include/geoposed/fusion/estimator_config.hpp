@@ -9,6 +9,7 @@
 #include "geoposed/fusion/gnss_measurement.hpp"
 #include "geoposed/fusion/imu_propagator.hpp"
 #include "geoposed/fusion/initializer.hpp"
+#include "geoposed/fusion/mag_calibration.hpp"
 #include "geoposed/fusion/mag_heading_update.hpp"
 #include "geoposed/fusion/stationary_detector.hpp"
 
@@ -46,6 +47,18 @@ struct MagTuning {
   std::optional<double> field_inclination_rad;
   /// Use RMC's magnetic variation when the calibration has no declination.
   bool declination_from_gnss = true;
+  /// Estimate the hard iron online (mag_calibration.hpp) and use the heading only once
+  /// that calibration has converged; until then yaw comes from the yaw GSF. For raw
+  /// sensors (IIO on a board, near a car body). false (default): the samples are taken as
+  /// calibrated, as phones deliver them. Not yet the default: on a straight street (the
+  /// canyon-outage scenario) a calibrated sensor cannot show that it is, so the heading
+  /// would wait until the first turn; a stored calibration (below) removes that wait once
+  /// the service persists one (docs/fusion.md).
+  bool calibrate = false;
+  MagCalibrationConfig calibration;
+  /// A stored calibration (the service's state directory) to start from; when it is
+  /// converged the heading is used from the start (also to initialise).
+  std::optional<MagCalibration> stored_calibration;
 };
 
 struct ZuptTuning {
@@ -54,6 +67,35 @@ struct ZuptTuning {
   double sigma_v_mps = 0.02;
   bool zero_rate = true;      ///< also the zero-angular-rate update of the gyro bias
   double max_rate_hz = 10.0;  ///< at most this many ZUPTs per second
+};
+
+/// Reset of the running filter's yaw from the yaw GSF (PX4 EKF2's resetYawToEKFGSF, its
+/// emergency yaw reset): when the GSF is confident and the two yaws disagree beyond their
+/// combined sigmas and beyond PX4's 25 deg, the filter's yaw (and its variance) is
+/// replaced by the GSF's. A wrong yaw (a raw magnetometer, a wrong initial assumption) is
+/// otherwise never corrected: the EKF's linearisation cannot pull a yaw back from tens of
+/// degrees, and a confident wrong heading keeps it there. As in PX4, the magnetometer
+/// heading stops after a reset (it would drag the yaw back) unless an online calibration
+/// converges afterwards, and at most max_resets happen.
+struct YawResetTuning {
+  bool enabled = true;
+  double max_gsf_sigma_rad = 0.26;  ///< ~15 deg (EKFGSF_yaw_err_max): the GSF must be this sure
+  double n_sigma = 3.0;              ///< |yaw_filter - yaw_gsf| > n sqrt(s_f^2 + s_gsf^2)
+  double min_difference_rad = 0.436;  ///< ... and more than 25 deg (PX4's isYawFailure)
+  /// ... for this long (every GSF update in between agreeing), so that one GSF update
+  /// after a gait transient does not reset (PX4: EKFGSF_reset_delay, 1 s, with failing
+  /// velocity fusion).
+  double persist_s = 2.0;
+  double min_interval_s = 5.0;        ///< between resets
+  int max_resets = 3;                 ///< per session (PX4: EKFGSF_reset_count_limit)
+  int min_gsf_updates = 10;           ///< GNSS velocities the GSF has used
+  /// After a reset the accelerometer bias learned under the wrong yaw is in doubt: its
+  /// variance is raised to at least this (and its correlations dropped).
+  double accel_bias_sigma = 0.05;
+  /// ... and so are the velocity and position (PX4 resets both to GNSS): their variances
+  /// are raised to at least these.
+  double velocity_sigma_mps = 0.5;
+  double position_sigma_m = 3.0;
 };
 
 struct ImuSanity {
@@ -77,6 +119,7 @@ struct EstimatorConfig {
   MagTuning mag;
   ZuptTuning zupt;
   GatingConfig gating;
+  YawResetTuning yaw_reset;
   ImuSanity imu_sanity;
 
   double history_s = 2.0;         ///< how late a measurement may arrive
