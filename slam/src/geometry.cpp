@@ -7,6 +7,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <opengv/absolute_pose/CentralAbsoluteAdapter.hpp>
 #include <opengv/relative_pose/CentralRelativeAdapter.hpp>
 #include <opengv/relative_pose/methods.hpp>
@@ -165,6 +166,24 @@ std::vector<int> select_inliers(Problem& problem, const transformation_t& model,
   return inliers;
 }
 
+// Refines `model` on its inliers with `refine` (nullopt: the refinement failed) and
+// re-selects the inliers, at most twice (again only when the set changed). A refinement
+// that loses inliers is not taken. Both two-view solvers end their RANSAC with this.
+template <typename Problem, typename Refine>
+void refine_on_inliers(Problem& problem, double threshold, int minimal, const Refine& refine,
+                       transformation_t& model, std::vector<int>& inliers) {
+  for (int pass = 0; pass < 2 && static_cast<int>(inliers.size()) >= minimal; ++pass) {
+    const std::optional<transformation_t> refined = refine(model, inliers);
+    if (!refined) break;
+    std::vector<int> refined_inliers = select_inliers(problem, *refined, threshold);
+    if (refined_inliers.size() < inliers.size()) break;
+    const bool changed = refined_inliers != inliers;
+    model = *refined;
+    inliers = std::move(refined_inliers);
+    if (!changed) break;
+  }
+}
+
 // The direction t (unit) that best satisfies the epipolar constraint
 // t . (f1 x R f2) = 0 over `indices`, its sign chosen so that most points triangulate
 // in front of both cameras. Returns false when it is not determined.
@@ -227,21 +246,19 @@ RelativePoseResult relative_pose_ransac(const Bearings& f1_in, const Bearings& f
   transformation_t model = ransac.model_coefficients_;
   std::vector<int> inliers = select_inliers(*problem, model, threshold);
 
-  // Refine on the inliers (OpenGV's Levenberg-Marquardt), re-select, refine once more
-  // when the set changed. A refinement that loses inliers is not taken.
-  for (int pass = 0; pass < 2 && static_cast<int>(inliers.size()) >= kRelativeMinimal; ++pass) {
-    adapter.setR12(model.block<3, 3>(0, 0));
-    adapter.sett12(model.col(3));
-    transformation_t refined = opengv::relative_pose::optimize_nonlinear(adapter, inliers);
-    if (!finite_model(refined) || !(refined.col(3).norm() > 0)) break;
-    refined.col(3).normalize();
-    std::vector<int> refined_inliers = select_inliers(*problem, refined, threshold);
-    if (refined_inliers.size() < inliers.size()) break;
-    const bool changed = refined_inliers != inliers;
-    model = refined;
-    inliers = std::move(refined_inliers);
-    if (!changed) break;
-  }
+  // Refine on the inliers (OpenGV's Levenberg-Marquardt) and re-select.
+  refine_on_inliers(
+      *problem, threshold, kRelativeMinimal,
+      [&adapter](const transformation_t& m,
+                 const std::vector<int>& in) -> std::optional<transformation_t> {
+        adapter.setR12(m.block<3, 3>(0, 0));
+        adapter.sett12(m.col(3));
+        transformation_t refined = opengv::relative_pose::optimize_nonlinear(adapter, in);
+        if (!finite_model(refined) || !(refined.col(3).norm() > 0)) return std::nullopt;
+        refined.col(3).normalize();
+        return refined;
+      },
+      model, inliers);
 
   result.inliers = inliers;
   if (static_cast<int>(inliers.size()) < kRelativeMinimal) {
@@ -303,18 +320,17 @@ RelativePoseResult translation_ransac(const Bearings& f1_in, const Bearings& f2_
   std::vector<int> inliers = select_inliers(*problem, model, threshold);
 
   // Refine the translation alone on the inliers (linear least squares), re-select.
-  for (int pass = 0; pass < 2 && static_cast<int>(inliers.size()) >= kTranslationMinimal; ++pass) {
-    translation_t t;
-    if (!translation_least_squares(f1, f2, R, inliers, t)) break;
-    transformation_t refined = model;
-    refined.col(3) = t;
-    std::vector<int> refined_inliers = select_inliers(*problem, refined, threshold);
-    if (refined_inliers.size() < inliers.size()) break;
-    const bool changed = refined_inliers != inliers;
-    model = refined;
-    inliers = std::move(refined_inliers);
-    if (!changed) break;
-  }
+  refine_on_inliers(
+      *problem, threshold, kTranslationMinimal,
+      [&](const transformation_t& m,
+          const std::vector<int>& in) -> std::optional<transformation_t> {
+        translation_t t;
+        if (!translation_least_squares(f1, f2, R, in, t)) return std::nullopt;
+        transformation_t refined = m;
+        refined.col(3) = t;
+        return refined;
+      },
+      model, inliers);
 
   result.inliers = inliers;
   if (static_cast<int>(inliers.size()) < kTranslationMinimal) {
