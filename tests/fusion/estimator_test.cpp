@@ -251,15 +251,7 @@ TEST(Estimator, WithoutMagnetometerYawComesFromTheGsfWhateverTheMounting) {
   // The device is held at a yaw unrelated to its direction of travel, and there is no
   // magnetometer: the yaw Gaussian-sum filter must find the yaw from IMU + GNSS velocity,
   // where the old course-based initialisation would be off by the mounting angle.
-  testing::Trajectory traj;
-  traj.yaw0 = 2.5;
-  traj.radius_m = 8.0;
-  traj.omega = 0.2;
-  testing::SensorSetup s;
-  s.gnss_rate_hz = 1.0;
-  const auto sc = testing::make_scenario(traj, s, 120.0, 21);
-  EstimatorConfig cfg = testing::config_for(s);
-  cfg.mag.enabled = false;
+  const auto [sc, cfg] = testing::magnetometer_free_circle(120.0, 21);
   Estimator est(cfg);
   feed(
       est, sc, [](std::size_t) { return DurationNs{100'000'000}; }, [](std::size_t) {});

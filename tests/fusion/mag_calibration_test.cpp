@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -26,7 +27,7 @@ std::vector<Sample> walk(const Eigen::Vector3d& b, double turn_rad, int n, unsig
                          double noise_uT = 0.4, double tumble_rad = 0.0) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> N(0.0, 1.0);
-  const double incl = 64.0 * M_PI / 180.0, F = 48.5;
+  const double incl = 64.0 * std::numbers::pi / 180.0, F = 48.5;
   const Eigen::Vector3d m_W(F * std::cos(incl) * std::sin(0.08), F * std::cos(incl) * std::cos(0.08),
                             -F * std::sin(incl));
   const Eigen::Quaterniond mount(Eigen::AngleAxisd(1.2, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()));
@@ -62,7 +63,7 @@ double mahalanobis2(const Eigen::Vector3d& e, const Eigen::Matrix3d& cov) {
 TEST(MagCalibration, ATurnAboutTheVerticalFindsTheHorizontalHardIronAndSaysTheRestIsUnknown) {
   const Eigen::Vector3d b(35.0, -22.0, 48.0);
   MagCalibrator cal;
-  const std::vector<Sample> samples = walk(b, 2.0 * M_PI, 2000, 3);
+  const std::vector<Sample> samples = walk(b, 2.0 * std::numbers::pi, 2000, 3);
   for (const Sample& s : samples) cal.add(s.m_B, s.up_B, 0.01);
   ASSERT_TRUE(cal.converged());
   const MagCalibration& c = cal.calibration();
@@ -88,7 +89,7 @@ TEST(MagCalibration, ATurnAboutTheVerticalFindsTheHorizontalHardIronAndSaysTheRe
 TEST(MagCalibration, TurningInAllDirectionsFindsTheWholeHardIronAndTheField) {
   const Eigen::Vector3d b(35.0, -22.0, 48.0);
   MagCalibrator cal;
-  const std::vector<Sample> samples = walk(b, 2.0 * M_PI, 2000, 3, 0.4, 3.0 * M_PI);
+  const std::vector<Sample> samples = walk(b, 2.0 * std::numbers::pi, 2000, 3, 0.4, 3.0 * std::numbers::pi);
   for (const Sample& s : samples) cal.add(s.m_B, s.up_B, 0.01);
   ASSERT_TRUE(cal.converged());
   const MagCalibration& c = cal.calibration();
@@ -99,7 +100,7 @@ TEST(MagCalibration, TurningInAllDirectionsFindsTheWholeHardIronAndTheField) {
   EXPECT_LT(mahalanobis2(e, c.hard_iron_cov), 3.0 * 3.0 * 3.0);
   EXPECT_LT(std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c.hard_iron_cov).eigenvalues().maxCoeff()), 2.0);
   EXPECT_NEAR(c.field_norm_uT, 48.5, 1.0);
-  EXPECT_NEAR(c.field_inclination_rad, 64.0 * M_PI / 180.0, 0.03);
+  EXPECT_NEAR(c.field_inclination_rad, 64.0 * std::numbers::pi / 180.0, 0.03);
 }
 
 TEST(MagCalibration, StaysUnconvergedWithoutRotationAndWhenTooFewSamples) {
@@ -109,7 +110,7 @@ TEST(MagCalibration, StaysUnconvergedWithoutRotationAndWhenTooFewSamples) {
   EXPECT_FALSE(still.converged());  // a 3 deg turn shows no centre
   EXPECT_GT(still.heading_sigma(walk(b, 0.0, 1, 1)[0].up_B), 0.1);
   MagCalibrator few;
-  for (const Sample& s : walk(b, 2.0 * M_PI, 10, 5)) few.add(s.m_B, s.up_B, 0.01);
+  for (const Sample& s : walk(b, 2.0 * std::numbers::pi, 10, 5)) few.add(s.m_B, s.up_B, 0.01);
   EXPECT_FALSE(few.converged());
 }
 
@@ -118,11 +119,11 @@ TEST(MagCalibration, StaysUnconvergedWithoutRotationAndWhenTooFewSamples) {
 TEST(MagCalibration, IgnoresALocalDisturbanceOnceConverged) {
   const Eigen::Vector3d b(-12.0, 30.0, 5.0);
   MagCalibrator cal;
-  for (const Sample& s : walk(b, 2.0 * M_PI, 1000, 6)) cal.add(s.m_B, s.up_B, 0.01);
+  for (const Sample& s : walk(b, 2.0 * std::numbers::pi, 1000, 6)) cal.add(s.m_B, s.up_B, 0.01);
   ASSERT_TRUE(cal.converged());
   const Eigen::Vector3d before = cal.calibration().hard_iron_uT;
   int used = 0;
-  const std::vector<Sample> disturbed = walk(b, 2.0 * M_PI, 500, 7);
+  const std::vector<Sample> disturbed = walk(b, 2.0 * std::numbers::pi, 500, 7);
   for (const Sample& s : disturbed)
     used += cal.add(s.m_B + Eigen::Vector3d(15.0, 0.0, -10.0), s.up_B, 0.01) ? 1 : 0;
   EXPECT_EQ(used, 0);

@@ -207,4 +207,16 @@ FilterState perturbed_start(const NominalState& truth, const ErrorCovariance& P0
   return st;
 }
 
+MagnetometerFreeCircle magnetometer_free_circle(double duration_s, std::uint64_t seed) {
+  Trajectory traj;
+  traj.yaw0 = 2.5;
+  traj.radius_m = 8.0;
+  traj.omega = 0.2;
+  SensorSetup s;
+  s.gnss_rate_hz = 1.0;
+  MagnetometerFreeCircle out{make_scenario(traj, s, duration_s, seed), config_for(s)};
+  out.config.mag.enabled = false;
+  return out;
+}
+
 }  // namespace geoposed::fusion::testing

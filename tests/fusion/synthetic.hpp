@@ -99,6 +99,15 @@ EstimatorConfig config_for(const SensorSetup& s);
 /// The prior used by the scenario tests.
 ErrorCovariance initial_covariance(const Eigen::Quaterniond& q_WB);
 
+/// A walk round a circle (8 m radius, 0.2 rad/s) with the device held at a yaw of 2.5 rad,
+/// unrelated to the direction of travel, GNSS at 1 Hz and the magnetometer disabled in the
+/// configuration: the yaw has to come from IMU + GNSS velocity (the yaw GSF).
+struct MagnetometerFreeCircle {
+  Scenario scenario;
+  EstimatorConfig config;
+};
+MagnetometerFreeCircle magnetometer_free_circle(double duration_s, std::uint64_t seed);
+
 /// An initial estimate: truth (+) a draw from `P0` (so the error is N(0, P0)).
 FilterState perturbed_start(const NominalState& truth, const ErrorCovariance& P0,
                             std::uint64_t seed);

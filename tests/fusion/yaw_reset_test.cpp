@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include "geoposed/fusion/estimator.hpp"
 #include "geoposed/fusion/so3.hpp"
 #include "synthetic.hpp"
@@ -22,20 +24,13 @@ struct ResetRun {
 };
 
 ResetRun run_from_wrong_yaw(bool reset_enabled) {
-  testing::Trajectory traj;
-  traj.yaw0 = 2.5;
-  traj.radius_m = 8.0;
-  traj.omega = 0.2;
-  testing::SensorSetup s;
-  s.gnss_rate_hz = 1.0;
-  const auto sc = testing::make_scenario(traj, s, 120.0, 23);
-  EstimatorConfig cfg = testing::config_for(s);
-  cfg.mag.enabled = false;
+  const auto [sc, base] = testing::magnetometer_free_circle(120.0, 23);
+  EstimatorConfig cfg = base;
   cfg.yaw_reset.enabled = reset_enabled;
   Estimator est(cfg);
   FilterState st0;
   st0.x = sc.truth.front();
-  st0.x.q_WB = Eigen::AngleAxisd(60.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()) * st0.x.q_WB;
+  st0.x.q_WB = Eigen::AngleAxisd(60.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitZ()) * st0.x.q_WB;
   st0.P = testing::initial_covariance(st0.x.q_WB);  // yaw sigma ~3 deg: confidently wrong
   est.initialise(st0, sc.imu.front());
   testing::feed(
@@ -58,12 +53,12 @@ TEST(YawReset, FiresAndBringsAFilterThatStartedSixtyDegreesOffMostOfTheWayBack) 
   EXPECT_GE(with.counters.yaw_resets, 1u);
   ASSERT_TRUE(with.last.has_value());
   EXPECT_GT(std::fabs(wrap_angle(with.last->yaw_after_rad - with.last->yaw_before_rad)),
-            20.0 * M_PI / 180.0);
-  EXPECT_LT(with.final_yaw_error, 20.0 * M_PI / 180.0);
+            20.0 * std::numbers::pi / 180.0);
+  EXPECT_LT(with.final_yaw_error, 20.0 * std::numbers::pi / 180.0);
   // Without the reset the filter never recovers (the wrong yaw poisons the GNSS updates).
   const ResetRun without = run_from_wrong_yaw(false);
   EXPECT_EQ(without.counters.yaw_resets, 0u);
-  EXPECT_GT(without.final_yaw_error, 45.0 * M_PI / 180.0);
+  EXPECT_GT(without.final_yaw_error, 45.0 * std::numbers::pi / 180.0);
   EXPECT_GT(without.final_yaw_error, 3.0 * with.final_yaw_error);
 }
 

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <set>
 
@@ -202,8 +203,8 @@ TEST(FeatureTracker, RotationPredictionFollowsAFastTurn) {
   c.width = 752;
   c.height = 480;
   const CameraModel camera(c);
-  const Eigen::Matrix3d R_prev_cur = (Eigen::AngleAxisd(8 * M_PI / 180, Eigen::Vector3d::UnitY()) *
-                                      Eigen::AngleAxisd(2 * M_PI / 180, Eigen::Vector3d::UnitZ()))
+  const Eigen::Matrix3d R_prev_cur = (Eigen::AngleAxisd(8 * std::numbers::pi / 180, Eigen::Vector3d::UnitY()) *
+                                      Eigen::AngleAxisd(2 * std::numbers::pi / 180, Eigen::Vector3d::UnitZ()))
                                          .toRotationMatrix();
   Eigen::Matrix3d K;
   K << c.fu, 0, c.pu, 0, c.fv, c.pv, 0, 0, 1;
