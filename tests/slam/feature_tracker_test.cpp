@@ -30,10 +30,11 @@ const SessionFrames* euroc() {
   return frames ? &*frames : nullptr;
 }
 
-#define REQUIRE_EUROC()                                                        \
-  if (!euroc())                                                                \
-  GTEST_SKIP() << "the shared EuRoC clip is absent (" GEOPOSED_SHARED_DATA_DIR \
-                  "/euroc-v1_01-micro): these tests need real camera frames"
+// The shared EuRoC clip is part of the project's fixed data (../shared/data, beside the
+// checkout in CI too): its absence is a broken setup, not missing hardware, so it fails.
+#define REQUIRE_EUROC()                                                            \
+  ASSERT_NE(euroc(), nullptr) << "the shared EuRoC clip is absent (" GEOPOSED_SHARED_DATA_DIR \
+                              "/euroc-v1_01-micro): these tests need real camera frames"
 
 /// A 6 s smoke session rendered once (walks from t = 2 s on).
 const SessionFrames& smoke() {

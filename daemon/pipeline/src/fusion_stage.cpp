@@ -11,6 +11,28 @@ drivers::nmea::EpochAssemblerConfig with_idle_completion(drivers::nmea::EpochAss
   if (!c.idle_complete_ns) c.idle_complete_ns = 100'000'000;
   return c;
 }
+
+/// The pose estimate of a frame X rigidly attached to B (T_B_X), from the body's: the
+/// pose composed, the covariance carried to first order (PoseEstimate's convention,
+/// [dp (W), dtheta (in the frame)]): dtheta_X = R_XB dtheta_B,
+/// dp_X = dp_B - R_WB [p_BX]x dtheta_B.
+PoseEstimate attached_frame_estimate(const PoseEstimate& body, const Pose& T_B_X) {
+  PoseEstimate x = body;
+  const Pose T_W_X = Pose{body.q_WX, body.p_WX} * T_B_X;
+  x.p_WX = T_W_X.p;
+  x.q_WX = T_W_X.q;
+  if (body.covariance) {
+    const Eigen::Vector3d& p = T_B_X.p;
+    Eigen::Matrix3d p_BX_x;
+    p_BX_x << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+    Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
+    J.topLeftCorner<3, 3>().setIdentity();
+    J.topRightCorner<3, 3>() = -body.q_WX.normalized().toRotationMatrix() * p_BX_x;
+    J.bottomRightCorner<3, 3>() = T_B_X.q.conjugate().toRotationMatrix();
+    x.covariance = J * *body.covariance * J.transpose();
+  }
+  return x;
+}
 }  // namespace
 
 const char* to_string(OriginSource source) {
@@ -99,13 +121,9 @@ void FusionStage::process(const Sample& sample) {
     const PoseEstimate body = fusion::Estimator::to_pose_estimate(*state, true);
     sink_.on_filter_pose(body, *state);
     ++stats_.filter_poses;
-    PoseEstimate camera = body;
+    PoseEstimate camera = attached_frame_estimate(body, T_B_C_);
     camera.frame = PoseFrame::kCamera;
     camera.t_ns = t_imu;
-    const Pose T_W_C = Pose{body.q_WX, body.p_WX} * T_B_C_;
-    camera.p_WX = T_W_C.p;
-    camera.q_WX = T_W_C.q;
-    camera.covariance.reset();  // the body covariance does not apply to C as it is
     sink_.on_camera_pose(*frame, camera);
     ++stats_.frames_posed;
   }

@@ -94,35 +94,14 @@ class SlamFanout : public SlamSink {
 };
 
 /// The fusion stage's outputs that SLAM uses (camera frames with the filter's camera
-/// pose, GNSS fixes with a position), handed on as SlamInputs in production order.
-/// The camera pose comes without a covariance; the body pose the stage reports just
-/// before it (same time) has one, which is carried to C here (first order):
-/// dtheta_C = R_CB dtheta_B, dp_C = dp_B - R_WB [p_BC]x dtheta_B.
+/// pose and its covariance, GNSS fixes with a position), handed on as SlamInputs in
+/// production order.
 class SlamFeed : public PoseSink {
  public:
-  SlamFeed(std::function<void(SlamInput)> deliver, const std::optional<CameraCalibration>& cam)
-      : deliver_(std::move(deliver)) {
-    if (cam) T_B_C_ = Pose::from_isometry(cam->T_cam_imu).inverse();
-  }
-  void on_filter_pose(const PoseEstimate& body, const fusion::FilterState&) override {
-    last_body_ = body;
-  }
+  explicit SlamFeed(std::function<void(SlamInput)> deliver) : deliver_(std::move(deliver)) {}
+  void on_filter_pose(const PoseEstimate&, const fusion::FilterState&) override {}
   void on_camera_pose(const CameraFrame& frame, const PoseEstimate& camera) override {
-    PoseEstimate prior = camera;
-    if (!prior.covariance && last_body_ && last_body_->t_ns == camera.t_ns &&
-        last_body_->covariance) {
-      const Eigen::Matrix3d R_WB = last_body_->q_WX.normalized().toRotationMatrix();
-      const Eigen::Matrix3d R_CB = T_B_C_.q.conjugate().toRotationMatrix();
-      Eigen::Matrix3d p_BC_x;
-      p_BC_x << 0, -T_B_C_.p.z(), T_B_C_.p.y(), T_B_C_.p.z(), 0, -T_B_C_.p.x(), -T_B_C_.p.y(),
-          T_B_C_.p.x(), 0;
-      Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
-      J.topLeftCorner<3, 3>().setIdentity();
-      J.topRightCorner<3, 3>() = -R_WB * p_BC_x;
-      J.bottomRightCorner<3, 3>() = R_CB;
-      prior.covariance = J * *last_body_->covariance * J.transpose();
-    }
-    deliver_(SlamFrameInput{frame, prior});
+    deliver_(SlamFrameInput{frame, camera});
   }
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W) override {
     if (p_W) deliver_(SlamGnssInput{fix.t_ns, *p_W, fix.cov_enu});
@@ -130,8 +109,6 @@ class SlamFeed : public PoseSink {
 
  private:
   std::function<void(SlamInput)> deliver_;
-  Pose T_B_C_;
-  std::optional<PoseEstimate> last_body_;
 };
 
 /// map.ply: the map points in W as an ASCII PLY point cloud (fixed notation, mm and below:
@@ -229,7 +206,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
       slam_queue->push(std::move(in));  // false only once SLAM failed (its error is rethrown)
     else
       run_slam(in);
-  }, config.calibration.cam0);
+  });
 
   // The publishers first (latency), the result files (order does not matter to them),
   // then SLAM's feed.

@@ -33,8 +33,9 @@ class PoseSink {
   /// A fused body pose T_W_B, with the filter state it came from (velocity, biases and
   /// the full 15x15 error-state covariance).
   virtual void on_filter_pose(const PoseEstimate& body, const fusion::FilterState& state) = 0;
-  /// The camera pose T_W_C of frame `frame`. Its time is the instant of exposure on the
-  /// session (IMU) clock, t_cam + timeshift_cam_imu; frame.t_ns is the frame's own stamp.
+  /// The camera pose T_W_C of frame `frame`, with the body covariance carried to C (first
+  /// order). Its time is the instant of exposure on the session (IMU) clock,
+  /// t_cam + timeshift_cam_imu; frame.t_ns is the frame's own stamp.
   virtual void on_camera_pose(const CameraFrame& frame, const PoseEstimate& camera) = 0;
   /// A completed GNSS fix; `p_W_antenna` is set when it has a position.
   virtual void on_gnss_fix(const GnssFix& fix,
