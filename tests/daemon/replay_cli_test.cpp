@@ -110,6 +110,34 @@ TEST_F(ReplayCli, WithSlamWritesKeyframesMapAndTheSlamSummary) {
                 slam["camera_rows_filter"].get<std::size_t>(),
             s["frames_processed"].get<std::size_t>());
   EXPECT_EQ(slam["camera_rows_slam"], slam["frames_tracked"]);
+
+  // camera.tum is the final estimate (the spec), camera_live.tum what a client got: the
+  // same frames; every SLAM row re-anchored on a keyframe's final pose (and the maps' first
+  // keyframes, which had no SLAM pose live), and a frame that became a keyframe carries
+  // exactly that keyframe's final pose.
+  const auto final_rows = read_tum(out / "camera.tum");
+  const auto live_rows = read_tum(out / "camera_live.tum");
+  ASSERT_EQ(final_rows.size(), live_rows.size());
+  for (std::size_t i = 0; i < final_rows.size(); ++i)
+    ASSERT_EQ(final_rows[i].t_ns, live_rows[i].t_ns) << i;
+  EXPECT_GE(slam["camera_rows_reanchored"].get<std::size_t>(),
+            slam["camera_rows_slam"].get<std::size_t>());
+  EXPECT_LE(slam["camera_rows_reanchored"].get<std::size_t>(),
+            slam["camera_rows_slam"].get<std::size_t>() + keyframes.size());
+  std::map<std::int64_t, geoposed::Pose> at;
+  for (const auto& r : final_rows) at[r.t_ns] = r.pose;
+  std::size_t keyframes_found = 0, moved = 0;
+  for (const auto& kf : keyframes) {
+    const auto it = at.find(kf.t_ns);
+    if (it == at.end()) continue;
+    ++keyframes_found;
+    EXPECT_NEAR((it->second.p - kf.pose.p).norm(), 0.0, 1e-6) << kf.t_ns;
+    EXPECT_NEAR(it->second.q.angularDistance(kf.pose.q), 0.0, 1e-6) << kf.t_ns;
+  }
+  EXPECT_EQ(keyframes_found, keyframes.size());
+  for (std::size_t i = 0; i < final_rows.size(); ++i)
+    if ((final_rows[i].pose.p - live_rows[i].pose.p).norm() > 1e-6) ++moved;
+  EXPECT_GT(moved, 0u) << "the bundle adjustment moved no frame";
 }
 
 TEST_F(ReplayCli, WithSlamSameFilesWhateverThreadsOrSpeed) {
@@ -123,7 +151,8 @@ TEST_F(ReplayCli, WithSlamSameFilesWhateverThreadsOrSpeed) {
                  "50"})
                 .exit_code,
             0);
-  for (const char* f : {"filter.tum", "camera.tum", "keyframes.tum", "map.ply", "gnss.tum"}) {
+  for (const char* f :
+       {"filter.tum", "camera.tum", "camera_live.tum", "keyframes.tum", "map.ply", "gnss.tum"}) {
     const std::string ref = read_file(a / f);
     EXPECT_FALSE(ref.empty()) << f;
     EXPECT_TRUE(ref == read_file(b / f)) << f << " differs between threaded and sequential";

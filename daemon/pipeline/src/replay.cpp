@@ -354,6 +354,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
                  {"camera_rows_slam", outputs ? outputs->camera_rows_from_slam() : 0},
                  {"camera_rows_filter",
                   outputs ? outputs->camera_rows() - outputs->camera_rows_from_slam() : 0},
+                 {"camera_rows_reanchored", outputs ? outputs->camera_rows_reanchored() : 0},
                  {"keyframes", keyframes.size()},
                  {"map_points", s.map_points},
                  {"maps", s.maps},

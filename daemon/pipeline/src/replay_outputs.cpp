@@ -48,14 +48,19 @@ ReplayOutputs::ReplayOutputs(const fs::path& dir, DurationNs reorder_window,
   // filter_state.csv: the rest of the nominal state, for the 15-dof NEES (docs/bench.md).
   filter_state_.open(dir / "filter_state.csv");
   filter_state_.out << "#timestamp [ns],v_WB_x,v_WB_y,v_WB_z,b_g_x,b_g_y,b_g_z,b_a_x,b_a_y,b_a_z\n";
-  camera_tum_.open(dir / "camera.tum");
-  write_tum_header(camera_tum_.out,
-                   camera_from_slam
-                       ? "geoposed camera: T_W_C (W = ENU at the origin), at t_cam + "
-                         "timeshift_cam_imu; SLAM's pose where it tracked the frame, else the "
-                         "filter's"
-                       : "geoposed camera: T_W_C (W = ENU at the origin), at t_cam + "
-                         "timeshift_cam_imu");
+  if (camera_from_slam) {
+    camera_final_path_ = dir / "camera.tum";
+    camera_tum_.open(dir / "camera_live.tum");
+    write_tum_header(camera_tum_.out,
+                     "geoposed camera, live (causal): T_W_C (W = ENU at the origin), at t_cam + "
+                     "timeshift_cam_imu; SLAM's pose as reported where it tracked the frame, "
+                     "else the filter's");
+  } else {
+    camera_tum_.open(dir / "camera.tum");
+    write_tum_header(camera_tum_.out,
+                     "geoposed camera: T_W_C (W = ENU at the origin), at t_cam + "
+                     "timeshift_cam_imu");
+  }
   gnss_tum_.open(dir / "gnss.tum");
   write_tum_header(gnss_tum_.out,
                    "geoposed GNSS fixes: antenna position in W, identity orientation");
@@ -78,10 +83,54 @@ void ReplayOutputs::on_slam_frame(const CameraFrame& frame, const PoseEstimate& 
                                   const std::optional<PoseEstimate>& slam_camera) {
   (void)frame;
   const PoseEstimate& c = slam_camera ? *slam_camera : filter_camera;
-  camera_.push(c.t_ns, Pose{c.q_WX, c.p_WX});
+  const Pose T_W_C{c.q_WX, c.p_WX};
+  camera_.push(c.t_ns, T_W_C);
   ++camera_rows_;
-  if (slam_camera) ++camera_slam_rows_;
+  CameraRow row{c.t_ns, T_W_C, std::nullopt, Pose{}};
+  if (slam_camera) {
+    ++camera_slam_rows_;
+    // The newest keyframe so far (by time: a new map's keyframes are newer than every
+    // retired one, so this is the current map's).
+    if (!keyframe_pose_.empty()) {
+      const auto& [kf_t, T_W_KF] = *keyframe_pose_.rbegin();
+      row.keyframe_t = kf_t;
+      row.T_KF_C = T_W_KF.inverse() * T_W_C;
+    }
+  }
+  camera_final_rows_.push_back(row);
   camera_tum_.check();
+}
+
+void ReplayOutputs::on_keyframe(const PoseEstimate& keyframe) {
+  if (!camera_from_slam_) return;
+  keyframe_pose_.insert_or_assign(keyframe.t_ns, Pose{keyframe.q_WX, keyframe.p_WX});
+}
+
+void ReplayOutputs::write_final_camera() {
+  std::stable_sort(camera_final_rows_.begin(), camera_final_rows_.end(),
+                   [](const CameraRow& a, const CameraRow& b) { return a.t_ns < b.t_ns; });
+  File file;
+  file.open(camera_final_path_);
+  write_tum_header(file.out,
+                   "geoposed camera, final: T_W_C (W = ENU at the origin), at t_cam + "
+                   "timeshift_cam_imu; a keyframe's final pose; where SLAM tracked the frame, "
+                   "its pose relative to the newest keyframe then, on that keyframe's final "
+                   "pose; else the filter's");
+  for (const CameraRow& r : camera_final_rows_) {
+    Pose T_W_C = r.T_W_C;
+    if (const auto kf = keyframe_pose_.find(r.t_ns); kf != keyframe_pose_.end()) {
+      // The frame became a keyframe (also the first keyframe of a map, which SLAM had no
+      // pose for when it came): its final pose is the keyframe's.
+      T_W_C = kf->second;
+      ++camera_reanchored_rows_;
+    } else if (r.keyframe_t) {
+      T_W_C = keyframe_pose_.at(*r.keyframe_t) * r.T_KF_C;
+      ++camera_reanchored_rows_;
+    }
+    write_tum_row(file.out, r.t_ns, T_W_C);
+  }
+  file.out.close();
+  file.check();
 }
 
 void ReplayOutputs::on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W) {
@@ -115,6 +164,7 @@ void ReplayOutputs::finish() {
     f->out.close();
     f->check();
   }
+  if (camera_from_slam_) write_final_camera();
 }
 
 std::uint64_t ReplayOutputs::late_rows() const {

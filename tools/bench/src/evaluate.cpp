@@ -32,6 +32,7 @@ struct TrajectorySpec {
 constexpr TrajectorySpec kTrajectories[] = {
     {"filter", "filter.tum", "B", true},
     {"camera", "camera.tum", "C", true},
+    {"camera_live", "camera_live.tum", "C", true},
     {"keyframes", "keyframes.tum", "C", true},
     {"gnss", "gnss.tum", "A", false},
 };

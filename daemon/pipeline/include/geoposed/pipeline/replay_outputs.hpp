@@ -9,14 +9,24 @@
 // time-ordered (equal times in production order), byte for byte what sorting all rows at
 // the end gives, while memory holds one window of rows, not the session.
 //
-// With SLAM (`camera_from_slam`), camera.tum comes from the SlamStage instead (it is a
-// SlamSink too): each frame's SLAM pose where SLAM tracked it, the filter's elsewhere.
-// Then on_camera_pose writes nothing, and on_slam_frame may be called on another thread
-// than the PoseSink calls (it touches only camera.tum's buffer).
+// With SLAM (`camera_from_slam`), the camera rows come from the SlamStage instead (it is a
+// SlamSink too) and there are two camera files:
+//  - camera_live.tum: what a live client got, causally: each frame's SLAM pose as SLAM
+//    reported it where SLAM tracked the frame, the filter's elsewhere (streamed);
+//  - camera.tum: the final estimate of each frame (../shared/spec/cli.md): a keyframe's
+//    final (bundle-adjusted) pose for a frame that became one; for another tracked frame
+//    its pose relative to the newest keyframe at its time, T_KF_C, composed with that
+//    keyframe's final pose; the filter's pose where SLAM did not track.
+//    Written at finish(); it holds one small row per frame until then.
+// Then on_camera_pose writes nothing, and on_slam_frame / on_keyframe may be called on
+// another thread than the PoseSink calls (they touch only the camera files' state).
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "geoposed/pipeline/fusion_stage.hpp"
 #include "geoposed/pipeline/reorder_buffer.hpp"
@@ -36,7 +46,8 @@ class ReplayOutputs : public PoseSink, public SlamSink {
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W_antenna) override;
   void on_slam_frame(const CameraFrame& frame, const PoseEstimate& filter_camera,
                      const std::optional<PoseEstimate>& slam_camera) override;
-  void on_keyframe(const PoseEstimate&) override {}  // keyframes.tum: the final ones, at the end
+  /// Keeps each keyframe's latest pose (keyframes.tum itself is written by the runner).
+  void on_keyframe(const PoseEstimate& keyframe) override;
 
   /// End of input: writes the rows still held and closes the files. Throws InputError
   /// when a write failed.
@@ -45,6 +56,9 @@ class ReplayOutputs : public PoseSink, public SlamSink {
   std::size_t filter_rows() const { return filter_rows_; }
   std::size_t camera_rows() const { return camera_rows_; }
   std::size_t camera_rows_from_slam() const { return camera_slam_rows_; }
+  /// Rows of camera.tum that carry a keyframe's final pose or are re-anchored on one
+  /// (after finish()).
+  std::size_t camera_rows_reanchored() const { return camera_reanchored_rows_; }
   std::size_t gnss_rows() const { return gnss_rows_; }
   /// Rows that came later than the window (written out of time order), all files.
   std::uint64_t late_rows() const;
@@ -64,12 +78,26 @@ class ReplayOutputs : public PoseSink, public SlamSink {
     void check();  ///< throws InputError naming the file when a write failed
   };
   void write_filter_row(TimestampNs t, const FilterRow& row);
+  void write_final_camera();
 
-  File filter_tum_, filter_cov_, filter_state_, camera_tum_, gnss_tum_;
+  /// One frame of camera.tum until finish(): the pose it was reported with and, for a
+  /// SLAM pose, the keyframe (by its time) it is expressed against.
+  struct CameraRow {
+    TimestampNs t_ns = 0;
+    Pose T_W_C;                            ///< as reported (SLAM or filter)
+    std::optional<TimestampNs> keyframe_t; ///< the newest keyframe when SLAM tracked
+    Pose T_KF_C;                           ///< T_W_KF(at that time)^-1 * T_W_C
+  };
+  std::vector<CameraRow> camera_final_rows_;
+  std::map<TimestampNs, Pose> keyframe_pose_;  ///< latest T_W_C per keyframe (by time)
+  std::filesystem::path camera_final_path_;
+
+  File filter_tum_, filter_cov_, filter_state_, camera_tum_, gnss_tum_;  // camera_tum_: camera_live.tum with SLAM
   ReorderBuffer<FilterRow> filter_;
   ReorderBuffer<Pose> camera_, gnss_;
   bool camera_from_slam_ = false;
   std::size_t filter_rows_ = 0, camera_rows_ = 0, gnss_rows_ = 0, camera_slam_rows_ = 0;
+  std::size_t camera_reanchored_rows_ = 0;
   std::string line_;  // scratch
 };
 
