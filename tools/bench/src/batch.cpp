@@ -215,7 +215,7 @@ ScenarioAggregate aggregate_scenario(const std::string& scenario, const std::str
   }
 
   // Mean metrics over the runs.
-  for (const char* traj : {"filter", "camera", "keyframes", "gnss"}) {
+  for (const char* traj : {"filter", "camera", "camera_live", "keyframes", "gnss"}) {
     std::map<std::string, std::vector<double>> v;
     std::vector<std::string> order;
     auto put = [&](const std::string& key, double x) {

@@ -28,11 +28,12 @@ struct TrajectorySpec {
   const char* file;
   const char* frame;
   bool oriented;
+  bool optional = false;  ///< not listed as absent (camera_live.tum exists only with SLAM)
 };
 constexpr TrajectorySpec kTrajectories[] = {
     {"filter", "filter.tum", "B", true},
     {"camera", "camera.tum", "C", true},
-    {"camera_live", "camera_live.tum", "C", true},
+    {"camera_live", "camera_live.tum", "C", true, true},
     {"keyframes", "keyframes.tum", "C", true},
     {"gnss", "gnss.tum", "A", false},
 };
@@ -147,7 +148,7 @@ RunReport evaluate_run(const fs::path& session_dir, const fs::path& result_dir,
   for (const TrajectorySpec& spec : kTrajectories) {
     const fs::path file = result_dir / spec.file;
     if (!fs::exists(file)) {
-      report.absent.push_back(spec.file);
+      if (!spec.optional) report.absent.push_back(spec.file);
       continue;
     }
     TrajectoryReport t;
