@@ -17,6 +17,9 @@ service:
   max_gpsd_clients: 256    # gpsd-endpoint clients at once, a separate limit (<= 4096)
   idle_timeout_s: 60       # close clients without a subscription / ?WATCH and no request; 0: never
   status_period_s: 1.0
+  # State kept across restarts (the magnetometer calibration, mag-calibration.json) when
+  # systemd's StateDirectory= ($STATE_DIRECTORY, /var/lib/geoposed) does not say; unset: none.
+  # state_directory: /var/lib/geoposed
 
 logging:
   level: info              # trace, debug, info, warn, error

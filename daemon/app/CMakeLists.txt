@@ -6,10 +6,13 @@ add_library(geoposed_app STATIC
   src/reload.cpp
   src/status_reporter.cpp
   src/periodic_status.cpp
+  src/calibration_store.cpp
+  src/calibration_keeper.cpp
   src/live_service.cpp
 )
 add_library(geoposed::app ALIAS geoposed_app)
 target_include_directories(geoposed_app PUBLIC include)
 target_link_libraries(geoposed_app
   PUBLIC geoposed::core geoposed::pipeline geoposed::service Threads::Threads
-  PRIVATE geoposed::drivers geoposed::nmea spdlog::spdlog fmt::fmt yaml-cpp)
+  PRIVATE geoposed::drivers geoposed::nmea spdlog::spdlog fmt::fmt yaml-cpp
+    nlohmann_json::nlohmann_json)

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -106,7 +107,84 @@ ordered_json status_json(const v1::Status& s) {
   j["publish_dropped"] = s.publish_dropped();
   j["client_sent"] = s.client_sent();
   j["client_dropped"] = s.client_dropped();
+  if (s.has_mag_calibration()) {
+    const v1::MagCalibrationStatus& m = s.mag_calibration();
+    ordered_json c;
+    c["converged"] = m.converged();
+    c["hard_iron_uT"] = {m.hard_iron_ut().x(), m.hard_iron_ut().y(), m.hard_iron_ut().z()};
+    c["hard_iron_sigma_uT"] = {m.hard_iron_sigma_ut().x(), m.hard_iron_sigma_ut().y(),
+                               m.hard_iron_sigma_ut().z()};
+    c["observable_axes"] = m.observable_axes();
+    c["field_determined"] = m.field_determined();
+    c["field_norm_uT"] = m.field_norm_ut();
+    c["field_inclination_deg"] = m.field_inclination_deg();
+    c["residual_rms_uT"] = m.residual_rms_ut();
+    c["samples"] = m.samples();
+    c["source"] = m.source();
+    c["file"] = m.file();
+    if (m.has_loaded_saved_unix_ns()) c["loaded_saved_unix_ns"] = m.loaded_saved_unix_ns();
+    if (m.has_saved_unix_ns()) c["saved_unix_ns"] = m.saved_unix_ns();
+    if (!m.load_error().empty()) c["load_error"] = m.load_error();
+    j["mag_calibration"] = c;
+  }
+  if (s.has_slam()) {
+    const v1::SlamStatus& m = s.slam();
+    j["slam"] = {{"state", m.state()},
+                 {"frames", m.frames()},
+                 {"frames_tracked", m.frames_tracked()},
+                 {"frames_dropped", m.frames_dropped()},
+                 {"keyframes", m.keyframes()},
+                 {"map_points", m.map_points()},
+                 {"maps", m.maps()},
+                 {"tracking_losses", m.tracking_losses()},
+                 {"images_skipped", m.images_skipped()}};
+  }
   return j;
+}
+
+/// "2026-12-18 10:04:05 UTC, 3.2 h ago" for a UTC time [ns since 1970].
+std::string when(std::int64_t unix_ns) {
+  const std::time_t t = static_cast<std::time_t>(unix_ns / 1000000000);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S UTC", &tm);
+  const double age_s =
+      (std::chrono::duration_cast<std::chrono::nanoseconds>(
+           std::chrono::system_clock::now().time_since_epoch())
+           .count() -
+       unix_ns) *
+      1e-9;
+  char age[48];
+  if (age_s < 120)
+    std::snprintf(age, sizeof age, "%.0f s ago", age_s);
+  else if (age_s < 7200)
+    std::snprintf(age, sizeof age, "%.0f min ago", age_s / 60);
+  else if (age_s < 172800)
+    std::snprintf(age, sizeof age, "%.1f h ago", age_s / 3600);
+  else
+    std::snprintf(age, sizeof age, "%.0f days ago", age_s / 86400);
+  return std::string(buf) + ", " + age;
+}
+
+void print_mag_calibration(const v1::MagCalibrationStatus& m) {
+  std::printf("magnetometer calibration: %s, %s\n", m.converged() ? "converged" : "not converged",
+              m.source() == "stored" ? ("loaded from " + m.file()).c_str()
+                                     : ("learned (" + std::to_string(m.samples()) +
+                                        " samples this run)").c_str());
+  std::printf("  hard iron  [%.2f %.2f %.2f] uT  sigma [%.2f %.2f %.2f] uT\n",
+              m.hard_iron_ut().x(), m.hard_iron_ut().y(), m.hard_iron_ut().z(),
+              m.hard_iron_sigma_ut().x(), m.hard_iron_sigma_ut().y(), m.hard_iron_sigma_ut().z());
+  std::printf("  observable axes %u of 3%s, field %.1f uT at %.1f deg, residual %.2f uT\n",
+              m.observable_axes(), m.field_determined() ? "" : " (field not determined)",
+              m.field_norm_ut(), m.field_inclination_deg(), m.residual_rms_ut());
+  if (m.has_loaded_saved_unix_ns())
+    std::printf("  stored one loaded at start: saved %s\n", when(m.loaded_saved_unix_ns()).c_str());
+  if (!m.load_error().empty()) std::printf("  stored one ignored: %s\n", m.load_error().c_str());
+  if (m.has_saved_unix_ns())
+    std::printf("  saved to %s: %s\n", m.file().c_str(), when(m.saved_unix_ns()).c_str());
+  else if (m.file().empty())
+    std::printf("  not kept across restarts (no state directory)\n");
 }
 
 struct WatchOptions {
@@ -164,6 +242,9 @@ int watch(const std::string& socket, const WatchOptions& o) {
       for (auto& [k, v] : extra.items()) j[k] = v;
       std::cout << j.dump() << "\n";
     } else {
+      if (env->has_keyframe())
+        std::printf("keyframe %llu rev %u ", static_cast<unsigned long long>(env->keyframe().keyframe_id()),
+                    env->keyframe().revision());
       std::printf("%s %.9f  lat %.8f lon %.8f h %.3f  q [%.5f %.5f %.5f %.5f]\n",
                   source_name(pose->source()), pose->t_ns() * 1e-9, pose->position().latitude_deg(),
                   pose->position().longitude_deg(), pose->position().height_m(),
@@ -206,6 +287,21 @@ int status(const std::string& socket, bool json) {
                     s.name().c_str(), s.rate_hz(), static_cast<unsigned long long>(s.samples()),
                     static_cast<unsigned long long>(s.dropped()),
                     static_cast<unsigned long long>(s.errors()));
+      std::cout << std::flush;
+      if (env->status().has_mag_calibration()) print_mag_calibration(env->status().mag_calibration());
+      if (env->status().has_slam()) {
+        const v1::SlamStatus& m = env->status().slam();
+        std::printf("slam:     %s, %llu keyframes, %llu map points (%llu maps), %llu of %llu frames "
+                    "tracked, %llu dropped, %llu tracking losses, %llu images skipped\n",
+                    m.state().c_str(), static_cast<unsigned long long>(m.keyframes()),
+                    static_cast<unsigned long long>(m.map_points()),
+                    static_cast<unsigned long long>(m.maps()),
+                    static_cast<unsigned long long>(m.frames_tracked()),
+                    static_cast<unsigned long long>(m.frames()),
+                    static_cast<unsigned long long>(m.frames_dropped()),
+                    static_cast<unsigned long long>(m.tracking_losses()),
+                    static_cast<unsigned long long>(m.images_skipped()));
+      }
     }
     return 0;
   }

@@ -23,6 +23,7 @@ void MagCalibrator::set_prior(const MagCalibration& c) {
   up_sum_.setZero();
   m_sum_.setZero();
   mm_sum_.setZero();
+  prior_cov_ = c.hard_iron_cov;
   const Eigen::Matrix3d W = c.hard_iron_cov.inverse();
   info_.topLeftCorner<3, 3>() = W;
   rhs_.head<3>() = W * c.hard_iron_uT;
@@ -112,7 +113,10 @@ void MagCalibrator::solve() {
       continue;
     }
     const Eigen::Vector3d e = es.eigenvectors().col(i);
-    cov_b += std::max(unobservable_var - e.dot(cov_b * e), 0.0) * e * e.transpose();
+    // The prior (a stored calibration) bounds it too: its knowledge does not depend on
+    // this run's spread.
+    const double bound = std::min(unobservable_var, e.dot(prior_cov_ * e));
+    cov_b += std::max(bound - e.dot(cov_b * e), 0.0) * e * e.transpose();
   }
   cal_.field_determined = cal_.observable_axes == 3;
   cal_.hard_iron_uT = x.head<3>();

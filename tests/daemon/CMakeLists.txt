@@ -1,5 +1,6 @@
 geoposed_test(cli_tests SOURCES session_info_cli_test.cpp replay_cli_test.cpp
-  replay_config_cli_test.cpp replay_status_cli_test.cpp cli_conventions_test.cpp
+  replay_config_cli_test.cpp replay_status_cli_test.cpp replay_slam_service_test.cpp
+  cli_conventions_test.cpp
   LIBS geoposed::core nlohmann_json::nlohmann_json geoposed_service_test_support)
 geoposed_test(pipeline_tests SOURCES bounded_queue_test.cpp pacer_test.cpp pipeline_config_test.cpp
   live_pipeline_test.cpp replay_outputs_test.cpp
@@ -30,7 +31,7 @@ target_include_directories(run_latency_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 # daemon/app: the one configuration loader, SIGHUP reloads, the status provider of run
 # and replay.
 geoposed_test(app_tests SOURCES app/configuration_test.cpp app/reload_test.cpp
-  app/status_test.cpp
-  LIBS geoposed::app geoposed::simulate)
+  app/status_test.cpp app/calibration_store_test.cpp
+  LIBS geoposed::app geoposed::simulate nlohmann_json::nlohmann_json)
 target_compile_definitions(app_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")

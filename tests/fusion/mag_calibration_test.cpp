@@ -144,6 +144,32 @@ TEST(MagCalibration, AStoredConvergedCalibrationIsUsedFromTheStart) {
   EXPECT_EQ(cal.corrected(Eigen::Vector3d(1.0, 2.0, 3.0)), Eigen::Vector3d::Zero());
 }
 
+// A restart of the service (issue 11): the calibration learned while walking a circle,
+// stored, seeds a new calibrator, which goes on at the same tilt with samples that do
+// not spread yet (walking straight). The stored horizontal hard iron keeps its sigma: the
+// new run's small scatter does not make the stored knowledge unknown again, so the
+// heading stays usable from the first sample on.
+TEST(MagCalibration, AStoredCalibrationKeepsItsSigmaWhileNewSamplesDoNotSpread) {
+  const Eigen::Vector3d b(35.0, -22.0, 48.0);
+  MagCalibrator first;
+  const std::vector<Sample> circle = walk(b, 2.0 * std::numbers::pi, 2000, 3);
+  for (const Sample& s : circle) first.add(s.m_B, s.up_B, 0.01);
+  ASSERT_TRUE(first.converged());
+  const Eigen::Vector3d up = circle.front().up_B;
+  const double sigma_stored = first.heading_sigma(up);
+  ASSERT_LT(sigma_stored, 0.035);
+
+  MagCalibrator restarted;
+  restarted.set_prior(first.calibration());
+  // Walking straight on: the heading turns by 0.3 rad over the samples, the tilt wobbles.
+  int used = 0;
+  for (const Sample& s : walk(b, 0.3, 200, 4)) used += restarted.add(s.m_B, s.up_B, 0.01);
+  ASSERT_GT(used, 0);
+  EXPECT_TRUE(restarted.converged());
+  EXPECT_LT(restarted.heading_sigma(up), 0.035);
+  EXPECT_LT(horizontal(restarted.calibration().hard_iron_uT - b, up).norm(), 1.0);
+}
+
 TEST(MagCalibration, GarbageIsNotUsed) {
   MagCalibrator cal;
   const double nan = std::numeric_limits<double>::quiet_NaN();

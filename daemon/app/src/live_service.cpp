@@ -4,9 +4,11 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <optional>
 #include <vector>
 
+#include "geoposed/app/calibration_keeper.hpp"
 #include "geoposed/app/configuration.hpp"
 #include "geoposed/app/publishing_sink.hpp"
 #include "geoposed/app/reload.hpp"
@@ -25,6 +27,19 @@ namespace geoposed::app {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+std::int64_t unix_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+/// The magnetometer whose calibration is kept: mag0, else the IMU's own (imu0).
+std::string mag_device(const pipeline::DevicesConfig& dev) {
+  const pipeline::IioDeviceConfig* d = dev.mag0 ? &*dev.mag0 : dev.imu0 ? &*dev.imu0 : nullptr;
+  if (!d) return "none";
+  return mag_device_id(dev.mag0 ? "mag0" : "imu0", d->device, d->name, d->sysfs);
+}
 
 service::PublisherLimits limits_of(const service::PublisherConfig& p) {
   return {p.gpsd_rate_hz, p.client_queue_frames, p.status_period_s};
@@ -45,6 +60,7 @@ struct LiveService::Impl {
     std::unique_ptr<drivers::IioImuDriver> driver;
   };
   std::vector<Iio> iio;
+  std::optional<CalibrationKeeper> keeper;
   std::optional<StatusReporter> reporter;
   std::string last_state;
 
@@ -69,7 +85,11 @@ struct LiveService::Impl {
     pipeline::LiveOptions lo;
     lo.stage.calibration = p.calibration;
     lo.stage.origin = p.origin;
-    lo.stage.tune = [tuning = p.fusion](fusion::EstimatorConfig& ec) { tuning.apply(ec); };
+    // The stored magnetometer calibration (state directory) is the online fit's prior.
+    lo.stage.tune = [tuning = p.fusion, k = &*keeper](fusion::EstimatorConfig& ec) {
+      tuning.apply(ec);
+      k->seed(ec);
+    };
     lo.stage.origin_source = pipeline::OriginSource::kConfig;
     lo.stage.pose_at_imu = true;  // body poses at the IMU rate (clients decimate: --max-rate)
     lo.sinks = {publishing.get()};
@@ -150,12 +170,19 @@ struct LiveService::Impl {
       spdlog::warn("no calibration.imu0: using the estimator's default IMU noise model");
     if (dev.gnss0 && !cal.gnss0)
       spdlog::warn("no calibration.gnss0: antenna assumed at the IMU (p_imu_antenna = 0)");
+    CalibrationKeeperOptions ko;
+    ko.directory = state_directory(std::getenv("STATE_DIRECTORY"), running().service.state_directory);
+    ko.device = mag_device(dev);
+    if (!ko.directory)
+      spdlog::info("no state directory ($STATE_DIRECTORY, service.state_directory): the "
+                   "magnetometer calibration is not kept across restarts");
+    keeper.emplace(ko);
     start_publisher();
     start_pipeline();
     if (dev.gnss0) make_gnss(dev);
     if (dev.imu0) make_iio(*dev.imu0, "imu0");
     if (dev.mag0) make_iio(*dev.mag0, "mag0");
-    reporter.emplace(sensors(dev), Clock::now());
+    reporter.emplace(sensors(dev), Clock::now(), &*keeper);
     if (gnss) gnss->start();
     for (Iio& d : iio) d.driver->start();
     notifier.ready();
@@ -181,7 +208,10 @@ struct LiveService::Impl {
   }
 
   void publish_status() {
-    const service::StatusReport st = reporter->report(live->stats(), Clock::now());
+    const pipeline::LiveStats stats = live->stats();
+    const auto now = Clock::now();
+    keeper->observe(stats.mag_calibration, now, unix_now_ns());
+    const service::StatusReport st = reporter->report(stats, now);
     publisher->publish(st);
     const std::string line = StatusReporter::summary(st);
     notifier.status(line);
@@ -201,6 +231,7 @@ struct LiveService::Impl {
     if (gnss) gnss->stop();
     for (Iio& d : iio) d.driver->stop();
     if (live) live->stop();
+    if (live && keeper) keeper->flush(live->stats().mag_calibration, unix_now_ns());
     if (publisher) publisher->stop();
   }
 };

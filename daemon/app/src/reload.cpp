@@ -44,6 +44,8 @@ ReloadResult ConfigReloader::reload() {
   if (a.max_gpsd_clients != b.max_gpsd_clients)
     r.needs_restart.push_back("service.max_gpsd_clients");
   if (a.idle_timeout_s != b.idle_timeout_s) r.needs_restart.push_back("service.idle_timeout_s");
+  if (cur.state_directory != next.service.state_directory)
+    r.needs_restart.push_back("service.state_directory");
   if (running_.restart_sections != next.restart_sections)
     r.needs_restart.push_back("devices/calibration/origin/fusion");
   // Only what is applied is taken in: the rest stays as it runs.

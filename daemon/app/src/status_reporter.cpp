@@ -4,8 +4,9 @@
 
 namespace geoposed::app {
 
-StatusReporter::StatusReporter(std::vector<Sensor> sensors, Clock::time_point start)
-    : sensors_(std::move(sensors)), meters_(sensors_.size()), last_(start) {}
+StatusReporter::StatusReporter(std::vector<Sensor> sensors, Clock::time_point start,
+                               const CalibrationKeeper* keeper)
+    : sensors_(std::move(sensors)), meters_(sensors_.size()), last_(start), keeper_(keeper) {}
 
 std::string StatusReporter::state_of(const pipeline::PipelineStatus& s) {
   if (!s.origin_known) return "waiting for a GNSS fix";
@@ -32,6 +33,22 @@ service::StatusReport StatusReporter::report(const pipeline::PipelineStatus& s,
     out.errors = sensor.errors ? sensor.errors(s) : 0;
     st.sensors.push_back(out);
   }
+  if (s.mag_calibration)
+    st.mag_calibration = keeper_ ? keeper_->report(*s.mag_calibration)
+                                 : CalibrationKeeper::describe(*s.mag_calibration);
+  if (s.slam) {
+    service::SlamReport r;
+    r.state = s.slam->state;
+    r.frames = s.slam->frames;
+    r.frames_tracked = s.slam->frames_tracked;
+    r.frames_dropped = 0;  // replay hands SLAM every frame (the queue waits)
+    r.keyframes = s.slam->keyframes;
+    r.map_points = s.slam->map_points;
+    r.maps = s.slam->maps;
+    r.tracking_losses = s.slam->tracking_losses;
+    r.images_skipped = s.slam->images_skipped;
+    st.slam = r;
+  }
   last_ = now;
   return st;
 }
@@ -41,6 +58,9 @@ std::string StatusReporter::summary(const service::StatusReport& st) {
   for (const auto& s : st.sensors)
     line += fmt::format(", {} {:.0f} Hz", s.name, s.rate_hz) +
             (s.dropped ? fmt::format(" ({} dropped)", s.dropped) : "");
+  if (st.mag_calibration)
+    line += st.mag_calibration->converged ? ", mag calibrated" : ", mag calibrating";
+  if (st.slam) line += fmt::format(", SLAM {}, {} keyframes", st.slam->state, st.slam->keyframes);
   return line;
 }
 

@@ -200,6 +200,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
     const auto t0 = Clock::now();
     slam->process(in);
     slam_busy_s += seconds_since(t0);
+    if (options.status) options.status->update_slam(slam->status());
   };
   SlamFeed feed([&](SlamInput in) {
     if (slam_queue)
@@ -297,6 +298,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
     const auto t0 = Clock::now();
     slam->finish();  // the global bundle adjustment
     slam_busy_s += seconds_since(t0);
+    if (options.status) options.status->update_slam(slam->status());
   }
 
   ReplayResult result;

@@ -146,6 +146,29 @@ SlamStageStats SlamStage::stats() const {
   return s;
 }
 
+SlamStageStatus SlamStage::status() const {
+  SlamStageStatus s;
+  switch (impl_->slam.state()) {
+    case slam::TrackingState::kTracking:
+      s.state = "tracking";
+      break;
+    case slam::TrackingState::kLost:
+      s.state = "lost";
+      break;
+    default:
+      s.state = "initialising";
+  }
+  const slam::SlamStats& v = impl_->slam.stats();
+  s.frames = impl_->stats.frames;
+  s.frames_tracked = impl_->stats.frames_tracked;
+  s.keyframes = v.keyframes;
+  s.map_points = impl_->slam.map().points().size();
+  s.maps = v.maps;
+  s.tracking_losses = v.tracking_losses;
+  for (const auto& [reason, n] : impl_->stats.images_skipped) s.images_skipped += n;
+  return s;
+}
+
 std::vector<StampedPose> SlamStage::keyframes() const {
   std::vector<StampedPose> out;
   for (const slam::KeyframeUpdate& u : impl_->slam.all_keyframes())

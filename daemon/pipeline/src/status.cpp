@@ -10,6 +10,8 @@ PipelineStatus status_of(const FusionStage& stage) {
   s.nmea_rejected = stage.nmea().parser_stats().rejected();
   s.origin_known = stage.origin().has_value();
   s.filter_initialised = stage.estimator() && stage.estimator()->initialised();
+  if (stage.estimator() && stage.estimator()->config().mag.calibrate)
+    s.mag_calibration = stage.estimator()->mag_calibration();
   return s;
 }
 

@@ -32,7 +32,8 @@ void read_service(const YamlDoc& d, const YAML::Node& s, ServiceConfig& c) {
   auto& p = c.publisher;
   d.each(s, "service",
          {"socket", "socket_mode", "socket_group", "gpsd", "gpsd_rate_hz", "client_queue",
-          "max_clients", "max_gpsd_clients", "status_period_s", "idle_timeout_s"},
+          "max_clients", "max_gpsd_clients", "status_period_s", "idle_timeout_s",
+          "state_directory"},
          [&](const std::string& key, const YAML::Node& v) {
            const std::string name = "service." + key;
            if (key == "socket") {
@@ -71,6 +72,10 @@ void read_service(const YamlDoc& d, const YAML::Node& s, ServiceConfig& c) {
            } else if (key == "status_period_s") {
              p.status_period_s = d.number(v, name, 0.0, kMaxStatusPeriodS);
              if (!(p.status_period_s > 0)) d.fail(v, name, "must be > 0");
+           } else if (key == "state_directory") {
+             c.state_directory = d.string(v, name);
+             if (c.state_directory.empty() || c.state_directory.front() != '/')
+               d.fail(v, name, "must be an absolute path");
            } else if (key == "idle_timeout_s") {
              p.idle_timeout_s = d.number(v, name, 0.0, kMaxIdleTimeoutS);
            }

@@ -15,6 +15,14 @@ namespace {
 
 Frame make_frame(const v1::Envelope& e) { return make_frame_of(proto::encode_frame(e)); }
 
+v1::Vector3 vector3(const std::array<double, 3>& a) {
+  v1::Vector3 v;
+  v.set_x(a[0]);
+  v.set_y(a[1]);
+  v.set_z(a[2]);
+  return v;
+}
+
 /// `seconds` (a configuration value) as a clock duration, saturated to [0, one year].
 PoseProtocol::Clock::duration duration_of_seconds(double seconds) {
   constexpr double kYear = 365.0 * 86400.0;
@@ -166,6 +174,35 @@ Frame PoseProtocol::status_frame(const Link& link) const {
       m->set_samples(x.samples);
       m->set_dropped(x.dropped);
       m->set_errors(x.errors);
+    }
+    if (const auto& c = status_->mag_calibration) {
+      v1::MagCalibrationStatus& m = *s.mutable_mag_calibration();
+      m.set_converged(c->converged);
+      *m.mutable_hard_iron_ut() = vector3(c->hard_iron_uT);
+      *m.mutable_hard_iron_sigma_ut() = vector3(c->hard_iron_sigma_uT);
+      m.set_observable_axes(static_cast<std::uint32_t>(c->observable_axes));
+      m.set_field_determined(c->field_determined);
+      m.set_field_norm_ut(c->field_norm_uT);
+      m.set_field_inclination_deg(c->field_inclination_deg);
+      m.set_residual_rms_ut(c->residual_rms_uT);
+      m.set_samples(static_cast<std::uint32_t>(std::max(c->samples, 0)));
+      m.set_source(c->source);
+      m.set_file(c->file);
+      if (c->loaded_saved_unix_ns) m.set_loaded_saved_unix_ns(*c->loaded_saved_unix_ns);
+      if (c->saved_unix_ns) m.set_saved_unix_ns(*c->saved_unix_ns);
+      m.set_load_error(c->load_error);
+    }
+    if (const auto& x = status_->slam) {
+      v1::SlamStatus& m = *s.mutable_slam();
+      m.set_state(x->state);
+      m.set_frames(x->frames);
+      m.set_frames_tracked(x->frames_tracked);
+      m.set_frames_dropped(x->frames_dropped);
+      m.set_keyframes(x->keyframes);
+      m.set_map_points(x->map_points);
+      m.set_maps(x->maps);
+      m.set_tracking_losses(x->tracking_losses);
+      m.set_images_skipped(x->images_skipped);
     }
   }
   if (last_fix_) {

@@ -113,6 +113,10 @@ class MagCalibrator {
   Eigen::Vector3d up_sum_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d m_sum_ = Eigen::Vector3d::Zero();  ///< scatter of the used samples
   Eigen::Matrix3d mm_sum_ = Eigen::Matrix3d::Zero();
+  /// The prior's covariance of b: along a direction the samples do not spread, b's
+  /// variance is at most this (a stored calibration keeps what it knew) and at most
+  /// what the field-strength prior allows.
+  Eigen::Matrix3d prior_cov_ = Eigen::Matrix3d::Identity() * 1e4;
   MagCalibration cal_;
 };
 

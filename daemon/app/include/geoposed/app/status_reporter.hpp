@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "geoposed/app/calibration_keeper.hpp"
 #include "geoposed/pipeline/status.hpp"
 #include "geoposed/service/publisher.hpp"
 
@@ -32,14 +33,18 @@ class StatusReporter {
 
   /// `start`: the time the counters started from (the first report's rates divide by
   /// the time since).
-  StatusReporter(std::vector<Sensor> sensors, Clock::time_point start);
+  /// `keeper`: where the magnetometer calibration is kept (run); none: replay, whose
+  /// calibration is described as learned.
+  StatusReporter(std::vector<Sensor> sensors, Clock::time_point start,
+                 const CalibrationKeeper* keeper = nullptr);
 
   /// The report at `now`; rates are over the time since the previous report.
   service::StatusReport report(const pipeline::PipelineStatus& status, Clock::time_point now);
 
   /// "waiting for a GNSS fix", "initialising the filter" or "tracking".
   static std::string state_of(const pipeline::PipelineStatus& status);
-  /// One line for sd_notify STATUS= and the log: "tracking, 3 fixes, imu0 200 Hz, ...".
+  /// One line for sd_notify STATUS= and the log: "tracking, 3 fixes, imu0 200 Hz, ...",
+  /// then ", mag calibrated" / ", mag calibrating" and ", SLAM tracking, 12 keyframes".
   static std::string summary(const service::StatusReport& report);
 
  private:
@@ -49,6 +54,7 @@ class StatusReporter {
   std::vector<Sensor> sensors_;
   std::vector<Meter> meters_;
   Clock::time_point last_;
+  const CalibrationKeeper* keeper_ = nullptr;
 };
 
 /// The sensors of a replayed session's streams (imu0, mag0, gnss0, pps0 as present);

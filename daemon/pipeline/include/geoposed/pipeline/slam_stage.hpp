@@ -79,6 +79,13 @@ struct SlamStageStats {
   SlamStageTimings timings;
 };
 
+/// SLAM's state now, for the service's status (cheap: counters and the current map's size).
+struct SlamStageStatus {
+  std::string state;  ///< "initialising", "tracking", "lost"
+  std::uint64_t frames = 0, frames_tracked = 0, keyframes = 0, map_points = 0, maps = 0,
+                tracking_losses = 0, images_skipped = 0;
+};
+
 class SlamStage {
  public:
   /// Throws std::invalid_argument when the calibration has no usable cam0 (say why).
@@ -93,6 +100,8 @@ class SlamStage {
   void finish();
 
   SlamStageStats stats() const;
+  /// The state for a status report (on the thread that runs the stage).
+  SlamStageStatus status() const;
   /// The final keyframe poses T_W_C of every map, by time (after finish()).
   std::vector<StampedPose> keyframes() const;
   /// The map points p_W of every map.

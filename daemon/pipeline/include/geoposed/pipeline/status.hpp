@@ -9,7 +9,9 @@
 #include <cstdint>
 #include <mutex>
 
+#include "geoposed/fusion/mag_calibration.hpp"
 #include "geoposed/pipeline/fusion_stage.hpp"
+#include "geoposed/pipeline/slam_stage.hpp"
 
 namespace geoposed::pipeline {
 
@@ -25,6 +27,10 @@ struct PipelineStatus {
   std::size_t queued = 0;
   bool origin_known = false;
   bool filter_initialised = false;
+  /// The estimator's online magnetometer calibration, when it calibrates (mag.calibrate).
+  std::optional<fusion::MagCalibration> mag_calibration;
+  /// SLAM's state, when SLAM runs (kept by its own thread: StatusBoard::update_slam).
+  std::optional<SlamStageStatus> slam;
 };
 
 /// The stage's part of a status: its counters, origin, filter state, NMEA rejections.
@@ -39,14 +45,22 @@ class StatusBoard {
     std::lock_guard lock(mutex_);
     status_ = status;
   }
+  /// The SLAM part, from the thread that runs SLAM (update() keeps it).
+  void update_slam(const SlamStageStatus& slam) {
+    std::lock_guard lock(mutex_);
+    slam_ = slam;
+  }
   PipelineStatus snapshot() const {
     std::lock_guard lock(mutex_);
-    return status_;
+    PipelineStatus s = status_;
+    if (slam_) s.slam = slam_;
+    return s;
   }
 
  private:
   mutable std::mutex mutex_;
   PipelineStatus status_;
+  std::optional<SlamStageStatus> slam_;
 };
 
 }  // namespace geoposed::pipeline

@@ -17,6 +17,10 @@ namespace geoposed::service {
 struct ServiceConfig {
   PublisherConfig publisher;
   std::string log_level = "info";
+  /// service.state_directory: where the service keeps state across restarts (the
+  /// magnetometer calibration) when $STATE_DIRECTORY (systemd's StateDirectory=) is not
+  /// set; empty: nothing is kept.
+  std::string state_directory;
   bool socket_given = false;  ///< the file sets service.socket (replay serves only then)
   bool gpsd_given = false;    ///< the file sets a non-empty service.gpsd
 };

@@ -31,6 +31,7 @@
 // publisher created is removed by stop(). The gpsd endpoint is the activated socket
 // named "gpsd", else config.gpsd_address ("HOST:PORT" TCP, or an absolute path).
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -74,6 +75,28 @@ struct PublisherConfig {
 };
 
 /// The pipeline's status, for Status messages (the publisher adds its own counters).
+/// The magnetometer calibration in a status (proto Status.mag_calibration).
+struct MagCalibrationReport {
+  bool converged = false;
+  std::array<double, 3> hard_iron_uT{}, hard_iron_sigma_uT{};  ///< b and sqrt(diag(cov))
+  int observable_axes = 0;
+  bool field_determined = false;
+  double field_norm_uT = 0, field_inclination_deg = 0, residual_rms_uT = 0;
+  int samples = 0;     ///< samples of this run in the fit
+  std::string source;  ///< "stored" (as loaded from `file`) or "learned"
+  std::string file;    ///< where it is kept; empty: no state directory
+  std::optional<std::int64_t> loaded_saved_unix_ns;  ///< the loaded file's save time
+  std::optional<std::int64_t> saved_unix_ns;         ///< the last save of this run
+  std::string load_error;  ///< why the stored file was ignored; empty: it was not
+};
+
+/// Visual SLAM in a status (proto Status.slam).
+struct SlamReport {
+  std::string state;  ///< "initialising", "tracking", "lost"
+  std::uint64_t frames = 0, frames_tracked = 0, frames_dropped = 0, keyframes = 0,
+                map_points = 0, maps = 0, tracking_losses = 0, images_skipped = 0;
+};
+
 struct StatusReport {
   struct Sensor {
     std::string name;
@@ -83,6 +106,8 @@ struct StatusReport {
   std::string state;  ///< one line
   bool filter_initialised = false;
   std::vector<Sensor> sensors;
+  std::optional<MagCalibrationReport> mag_calibration;  ///< with online calibration only
+  std::optional<SlamReport> slam;                       ///< when SLAM runs
 };
 
 /// The limits that may change while the publisher runs (SIGHUP reload).
