@@ -184,7 +184,7 @@ void print_mag_calibration(const v1::MagCalibrationStatus& m) {
   if (m.has_saved_unix_ns())
     std::printf("  saved to %s: %s\n", m.file().c_str(), when(m.saved_unix_ns()).c_str());
   else if (m.file().empty())
-    std::printf("  not kept across restarts (no state directory)\n");
+    std::printf("  not kept across restarts (no state directory, or a replay)\n");
 }
 
 struct WatchOptions {

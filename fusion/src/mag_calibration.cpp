@@ -88,7 +88,19 @@ void MagCalibrator::solve() {
   const double chi2 = std::max(yy_ - x.dot(rhs_), 0.0);
   const int dof = equations_ - 5;
   const double scale = dof > 0 ? std::max(1.0, chi2 / dof) : 1.0;
-  const Mat5 cov = ldlt.solve(Mat5::Identity()) * scale;
+  // b's covariance from this run's samples (the fit's information without the prior's on
+  // b, with the default weak prior instead, to keep it regular): the unspread directions
+  // below are about these samples; a stored calibration (the prior) is independent
+  // knowledge, combined afterwards.
+  const double weak_var = config_.prior_sigma_uT * config_.prior_sigma_uT;
+  const bool stored_prior = prior_cov_ != Eigen::Matrix3d::Identity() * weak_var;
+  const Eigen::Matrix3d prior_info = prior_cov_.inverse();
+  const Eigen::Matrix3d weak_info = Eigen::Matrix3d::Identity() / weak_var;
+  Mat5 info_run = info_;
+  if (stored_prior) info_run.topLeftCorner<3, 3>() += weak_info - prior_info;
+  const Eigen::LDLT<Mat5> ldlt_run(info_run);
+  if (ldlt_run.info() != Eigen::Success) return;
+  const Mat5 cov = ldlt_run.solve(Mat5::Identity()) * scale;
   Eigen::Matrix3d cov_b = 0.5 * (cov.topLeftCorner<3, 3>() + cov.topLeftCorner<3, 3>().transpose());
   const double F = std::sqrt(F2);
   const double incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
@@ -113,10 +125,14 @@ void MagCalibrator::solve() {
       continue;
     }
     const Eigen::Vector3d e = es.eigenvectors().col(i);
-    // The prior (a stored calibration) bounds it too: its knowledge does not depend on
-    // this run's spread.
-    const double bound = std::min(unobservable_var, e.dot(prior_cov_ * e));
-    cov_b += std::max(bound - e.dot(cov_b * e), 0.0) * e * e.transpose();
+    cov_b += std::max(unobservable_var - e.dot(cov_b * e), 0.0) * e * e.transpose();
+  }
+  // With the prior's information (a stored calibration; none beyond the weak prior for a
+  // fresh calibrator, for which this changes nothing).
+  if (stored_prior) {
+    const Eigen::Matrix3d info_b = cov_b.inverse() + prior_info - weak_info;
+    cov_b = info_b.inverse();
+    cov_b = 0.5 * (cov_b + cov_b.transpose());
   }
   cal_.field_determined = cal_.observable_axes == 3;
   cal_.hard_iron_uT = x.head<3>();

@@ -207,6 +207,53 @@ TEST_F(RunProcess, SigusrIsIgnoredAndSigquitStopsWithTheCleanup) {
   EXPECT_NE(server.err().find("stopped:"), std::string::npos) << server.err();
 }
 
+// Issue 11: `geoposed run` with systemd's StateDirectory= ($STATE_DIRECTORY) holding a
+// stored calibration of another magnetometer: the service logs it naming the file,
+// ignores it, runs, and its status says why it learns from scratch.
+TEST_F(RunProcess, AForeignStoredCalibrationIsNamedIgnoredAndShownInTheStatus) {
+  std::string config = rig_.config("info");
+  const std::string fusion = "fusion: {magnetometer: {max_rate_hz: 2}}";
+  ASSERT_NE(config.find(fusion), std::string::npos);
+  config.replace(config.find(fusion), fusion.size(),
+                 "fusion: {magnetometer: {max_rate_hz: 2, calibrate: true}}");
+  write_file(rig_.dir() / "geoposed.yaml", config);
+  const fs::path file = rig_.dir() / "state" / "mag-calibration.json";
+  fs::create_directories(file.parent_path());
+  const std::string foreign =
+      R"({"format": "geoposed.mag_calibration", "version": 1, "device": "mag0 iio:device9",
+      "saved_unix_ns": 1, "hard_iron_uT": [1, 2, 3], "hard_iron_cov_uT2": [1,0,0, 0,1,0, 0,0,1],
+      "field_norm_uT": 48, "field_inclination_rad": 1.1, "residual_rms_uT": 1, "samples": 50,
+      "observable_axes": 2, "field_determined": false, "converged": true})";
+  write_file(file, foreign);
+  Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()},
+               {"STATE_DIRECTORY=" + file.parent_path().string()});
+  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();
+  const PlayingRig playing(rig_);
+  json calibration;
+  for (int i = 0; i < 500 && calibration.is_null(); ++i) {  // up to ~10 s of status requests
+    const auto r = run({GEOPOSECTL_BINARY, "--socket", rig_.socket(), "status", "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json st = json::parse(r.out);
+    if (st.contains("mag_calibration")) calibration = st["mag_calibration"];
+    else std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_FALSE(calibration.is_null()) << server.err();
+  EXPECT_EQ(calibration["source"], "learned");
+  EXPECT_EQ(calibration["file"], file.string());
+  const std::string why = calibration.value("load_error", "");
+  EXPECT_NE(why.find(file.string() + ": device: saved for 'mag0 iio:device9'"), std::string::npos)
+      << why;
+  EXPECT_NE(server.err().find("stored magnetometer calibration ignored: " + file.string()),
+            std::string::npos)
+      << server.err();
+  const auto human = run({GEOPOSECTL_BINARY, "--socket", rig_.socket(), "status"});
+  EXPECT_NE(human.out.find("magnetometer calibration: "), std::string::npos) << human.out;
+  EXPECT_NE(human.out.find("stored one ignored: "), std::string::npos) << human.out;
+  EXPECT_EQ(server.stop(SIGTERM), 0) << server.err();
+  // Nothing converged in these seconds: the file is left as it was.
+  EXPECT_EQ(read_file(file), foreign);
+}
+
 TEST(RunCli, ConfigurationErrorsAreNamed) {
   TempDir dir_;
   write_file(dir_ / "geoposed.yaml", "devices:\n  cam0: /dev/video0\n");
