@@ -245,6 +245,12 @@ TEST(CalibrationKeeper, ARestartUsesTheStoredCalibrationAsTheEstimatorsPrior) {
   const nlohmann::json second = replay(keeper, second_board);
   const auto& c1 = first["filter_counters"];
   const auto& c2 = second["filter_counters"];
+  // The figures, in the XML report (--gtest_output=xml): samples that waited for a fit,
+  // headings used.
+  RecordProperty("first_mag_uncalibrated", c1["mag_uncalibrated"].get<int>());
+  RecordProperty("second_mag_uncalibrated", c2["mag_uncalibrated"].get<int>());
+  RecordProperty("first_mag_heading_accepted", c1["mag_heading"]["accepted"].get<int>());
+  RecordProperty("second_mag_heading_accepted", c2["mag_heading"]["accepted"].get<int>());
   // The first run waited for its fit; the second did not have to.
   EXPECT_GT(c1["mag_uncalibrated"].get<int>(), 0);
   EXPECT_LT(c2["mag_uncalibrated"].get<int>(), c1["mag_uncalibrated"].get<int>() / 4)
