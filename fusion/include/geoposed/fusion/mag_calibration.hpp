@@ -113,9 +113,9 @@ class MagCalibrator {
   Eigen::Vector3d up_sum_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d m_sum_ = Eigen::Vector3d::Zero();  ///< scatter of the used samples
   Eigen::Matrix3d mm_sum_ = Eigen::Matrix3d::Zero();
-  /// The prior's covariance of b: along a direction the samples do not spread, b's
-  /// variance is at most this (a stored calibration keeps what it knew) and at most
-  /// what the field-strength prior allows.
+  /// The prior's covariance of b (a stored calibration, else prior_sigma_uT): the
+  /// observability check is about this run's samples; a stored prior is combined with
+  /// its result as independent knowledge (it keeps what it knew).
   Eigen::Matrix3d prior_cov_ = Eigen::Matrix3d::Identity() * 1e4;
   MagCalibration cal_;
 };
