@@ -36,8 +36,8 @@ TEST(ReplaySlamService, ClientsGetSlamCameraPosesAndKeyframesWithRisingRevisions
   // Real time, so that status requests meet a running SLAM; starts once the watcher
   // subscribed, so that it gets the whole stream.
   testing::Child replay({GEOPOSED_BINARY, "replay", (dir / "s").string(), "--out",
-                         (dir / "o").string(), "--socket", socket, "--speed", "1",
-                         "--wait-clients", "1"});
+                         (dir / "o").string(), "--socket", socket, "--speed", "1", "--wait-clients",
+                         "1"});
   for (int i = 0; i < 750 && !fs::exists(socket); ++i)  // up to 15 s (a loaded machine)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ASSERT_TRUE(fs::exists(socket)) << replay.err();
@@ -99,7 +99,8 @@ TEST(ReplaySlamService, ClientsGetSlamCameraPosesAndKeyframesWithRisingRevisions
   std::size_t refined = 0;
   for (const auto& [id, revs] : revisions) {
     for (std::size_t k = 1; k < revs.size(); ++k)
-      EXPECT_GT(revs[k]["revision"].get<int>(), revs[k - 1]["revision"].get<int>()) << "keyframe " << id;
+      EXPECT_GT(revs[k]["revision"].get<int>(), revs[k - 1]["revision"].get<int>())
+          << "keyframe " << id;
     if (revs.size() > 1) ++refined;
     // The last revision a client holds is the final, bundle-adjusted pose of keyframes.tum.
     const json& last = revs.back();

@@ -17,10 +17,11 @@ CalibrationKeeper::CalibrationKeeper(CalibrationKeeperOptions options)
     loaded_ = store_->load(options_.device);
     if (loaded_) {
       const auto& c = loaded_->calibration;
-      spdlog::info("magnetometer calibration loaded from {}: hard iron [{:.2f} {:.2f} {:.2f}] uT, {} "
-                   "observable axes",
-                   store_->file().string(), c.hard_iron_uT.x(), c.hard_iron_uT.y(),
-                   c.hard_iron_uT.z(), c.observable_axes);
+      spdlog::info(
+          "magnetometer calibration loaded from {}: hard iron [{:.2f} {:.2f} {:.2f}] uT, {} "
+          "observable axes",
+          store_->file().string(), c.hard_iron_uT.x(), c.hard_iron_uT.y(), c.hard_iron_uT.z(),
+          c.observable_axes);
     } else {
       spdlog::info("no stored magnetometer calibration ({} does not exist yet)",
                    store_->file().string());

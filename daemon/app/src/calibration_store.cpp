@@ -35,8 +35,8 @@ Eigen::Matrix<double, N, 1> numbers(const json& j, const char* key, const fs::pa
   const auto it = j.find(key);
   if (it == j.end()) throw InputError(file, std::string(key) + ": missing");
   if (!it->is_array() || it->size() != N)
-    throw InputError(file, std::string(key) + ": expected an array of " + std::to_string(N) +
-                               " numbers");
+    throw InputError(file,
+                     std::string(key) + ": expected an array of " + std::to_string(N) + " numbers");
   Eigen::Matrix<double, N, 1> v;
   for (int i = 0; i < N; ++i) {
     const json& x = (*it)[static_cast<std::size_t>(i)];
@@ -133,7 +133,8 @@ StoredMagCalibration parse_stored_mag_calibration(const std::string& text, const
   if (!c.hard_iron_cov.isApprox(c.hard_iron_cov.transpose(), 1e-9))
     throw InputError(file, "hard_iron_cov_uT2: not symmetric");
   const Eigen::LLT<Eigen::Matrix3d> llt(c.hard_iron_cov);
-  if (llt.info() != Eigen::Success) throw InputError(file, "hard_iron_cov_uT2: not positive definite");
+  if (llt.info() != Eigen::Success)
+    throw InputError(file, "hard_iron_cov_uT2: not positive definite");
   c.field_norm_uT = number(j, "field_norm_uT", file);
   if (!(c.field_norm_uT > 0.0)) throw InputError(file, "field_norm_uT: must be > 0");
   c.field_inclination_rad = number(j, "field_inclination_rad", file);
@@ -145,7 +146,8 @@ StoredMagCalibration parse_stored_mag_calibration(const std::string& text, const
   c.observable_axes = whole(j, "observable_axes", 0, 3, file);
   c.field_determined = boolean(j, "field_determined", file);
   c.converged = boolean(j, "converged", file);
-  if (!c.converged) throw InputError(file, "converged: false (only a converged calibration is kept)");
+  if (!c.converged)
+    throw InputError(file, "converged: false (only a converged calibration is kept)");
   return s;
 }
 
@@ -161,8 +163,8 @@ std::optional<StoredMagCalibration> CalibrationStore::load(const std::string& de
   text << in.rdbuf();
   StoredMagCalibration s = parse_stored_mag_calibration(text.str(), file_);
   if (s.device != device)
-    throw InputError(file_, "device: saved for '" + s.device + "', this service's magnetometer is '" +
-                                device + "'");
+    throw InputError(file_, "device: saved for '" + s.device +
+                                "', this service's magnetometer is '" + device + "'");
   return s;
 }
 

@@ -29,7 +29,7 @@ fusion::MagCalibration a_calibration() {
   fusion::MagCalibration c;
   c.hard_iron_uT = Eigen::Vector3d(31.25, -17.1, 44.000000000000007);
   c.hard_iron_cov << 0.21, 0.013, -0.002,  //
-      0.013, 0.18, 0.004,                   //
+      0.013, 0.18, 0.004,                  //
       -0.002, 0.004, 290.3;
   c.field_norm_uT = 48.7;
   c.field_inclination_rad = 1.117;
@@ -61,7 +61,7 @@ void expect_equal(const fusion::MagCalibration& a, const fusion::MagCalibration&
 TEST(CalibrationStore, SavesAtomicallyAndReadsBackExactly) {
   testing::TempDir dir;
   const CalibrationStore store(dir / "state" / "geoposed");  // created on save
-  EXPECT_FALSE(store.load(kDevice));                          // no file yet: nothing, no error
+  EXPECT_FALSE(store.load(kDevice));                         // no file yet: nothing, no error
   const StoredMagCalibration saved{a_calibration(), kDevice, 1766052245123456789};
   store.save(saved);
   EXPECT_EQ(store.file(), dir / "state" / "geoposed" / "mag-calibration.json");
@@ -100,14 +100,18 @@ TEST(CalibrationStore, RefusesCorruptAndForeignFilesNamingTheFileAndTheField) {
       {edited([](auto& j) { j["format"] = "something.else"; }), "format"},
       {edited([](auto& j) { j["version"] = 2; }), "version: 2"},
       {edited([](auto& j) { j.erase("hard_iron_uT"); }), "hard_iron_uT: missing"},
-      {edited([](auto& j) { j["hard_iron_uT"] = {1, 2}; }), "hard_iron_uT"},
+      {edited([](auto& j) {
+         j["hard_iron_uT"] = {1, 2};
+       }),
+       "hard_iron_uT"},
       {edited([](auto& j) { j["hard_iron_uT"][1] = "x"; }), "hard_iron_uT[1]"},
       {edited([](auto& j) { j["hard_iron_cov_uT2"][1] = 5.0; }), "not symmetric"},
       {edited([](auto& j) { j["hard_iron_cov_uT2"][0] = -1.0; }), "not positive definite"},
       {edited([](auto& j) { j["field_norm_uT"] = 0; }), "field_norm_uT"},
       {edited([](auto& j) { j["observable_axes"] = 7; }), "observable_axes"},
       {edited([](auto& j) { j["converged"] = false; }), "converged"},
-      {edited([](auto& j) { j["device"] = "mag0 iio:device7"; }), "device: saved for 'mag0 iio:device7'"},
+      {edited([](auto& j) { j["device"] = "mag0 iio:device7"; }),
+       "device: saved for 'mag0 iio:device7'"},
   };
   for (const auto& [text, expected] : cases) {
     write(store.file(), text);
@@ -254,7 +258,8 @@ TEST(CalibrationKeeper, ARestartUsesTheStoredCalibrationAsTheEstimatorsPrior) {
   // The first run waited for its fit; the second did not have to.
   EXPECT_GT(c1["mag_uncalibrated"].get<int>(), 0);
   EXPECT_LT(c2["mag_uncalibrated"].get<int>(), c1["mag_uncalibrated"].get<int>() / 4)
-      << c1.dump() << "\n" << c2.dump();
+      << c1.dump() << "\n"
+      << c2.dump();
   EXPECT_GT(c2["mag_heading"]["accepted"].get<int>(), c1["mag_heading"]["accepted"].get<int>());
   ASSERT_TRUE(second_board.snapshot().mag_calibration);
   EXPECT_TRUE(second_board.snapshot().mag_calibration->converged);

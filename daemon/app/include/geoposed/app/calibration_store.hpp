@@ -31,7 +31,7 @@ namespace geoposed::app {
 /// A stored calibration: the value, the device it was learned on, when it was saved.
 struct StoredMagCalibration {
   fusion::MagCalibration calibration;
-  std::string device;             ///< which magnetometer (mag_device_id)
+  std::string device;              ///< which magnetometer (mag_device_id)
   std::int64_t saved_unix_ns = 0;  ///< wall clock at save()
 };
 
