@@ -149,12 +149,11 @@ std::string when(std::int64_t unix_ns) {
   gmtime_r(&t, &tm);
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S UTC", &tm);
-  const double age_s =
-      (std::chrono::duration_cast<std::chrono::nanoseconds>(
-           std::chrono::system_clock::now().time_since_epoch())
-           .count() -
-       unix_ns) *
-      1e-9;
+  const double age_s = (std::chrono::duration_cast<std::chrono::nanoseconds>(
+                            std::chrono::system_clock::now().time_since_epoch())
+                            .count() -
+                        unix_ns) *
+                       1e-9;
   char age[48];
   if (age_s < 120)
     std::snprintf(age, sizeof age, "%.0f s ago", age_s);
@@ -169,12 +168,12 @@ std::string when(std::int64_t unix_ns) {
 
 void print_mag_calibration(const v1::MagCalibrationStatus& m) {
   std::printf("magnetometer calibration: %s, %s\n", m.converged() ? "converged" : "not converged",
-              m.source() == "stored" ? ("loaded from " + m.file()).c_str()
-                                     : ("learned (" + std::to_string(m.samples()) +
-                                        " samples this run)").c_str());
-  std::printf("  hard iron  [%.2f %.2f %.2f] uT  sigma [%.2f %.2f %.2f] uT\n",
-              m.hard_iron_ut().x(), m.hard_iron_ut().y(), m.hard_iron_ut().z(),
-              m.hard_iron_sigma_ut().x(), m.hard_iron_sigma_ut().y(), m.hard_iron_sigma_ut().z());
+              m.source() == "stored"
+                  ? ("loaded from " + m.file()).c_str()
+                  : ("learned (" + std::to_string(m.samples()) + " samples this run)").c_str());
+  std::printf("  hard iron  [%.2f %.2f %.2f] uT  sigma [%.2f %.2f %.2f] uT\n", m.hard_iron_ut().x(),
+              m.hard_iron_ut().y(), m.hard_iron_ut().z(), m.hard_iron_sigma_ut().x(),
+              m.hard_iron_sigma_ut().y(), m.hard_iron_sigma_ut().z());
   std::printf("  observable axes %u of 3%s, field %.1f uT at %.1f deg, residual %.2f uT\n",
               m.observable_axes(), m.field_determined() ? "" : " (field not determined)",
               m.field_norm_ut(), m.field_inclination_deg(), m.residual_rms_ut());
@@ -243,7 +242,8 @@ int watch(const std::string& socket, const WatchOptions& o) {
       std::cout << j.dump() << "\n";
     } else {
       if (env->has_keyframe())
-        std::printf("keyframe %llu rev %u ", static_cast<unsigned long long>(env->keyframe().keyframe_id()),
+        std::printf("keyframe %llu rev %u ",
+                    static_cast<unsigned long long>(env->keyframe().keyframe_id()),
                     env->keyframe().revision());
       std::printf("%s %.9f  lat %.8f lon %.8f h %.3f  q [%.5f %.5f %.5f %.5f]\n",
                   source_name(pose->source()), pose->t_ns() * 1e-9, pose->position().latitude_deg(),
@@ -288,19 +288,21 @@ int status(const std::string& socket, bool json) {
                     static_cast<unsigned long long>(s.dropped()),
                     static_cast<unsigned long long>(s.errors()));
       std::cout << std::flush;
-      if (env->status().has_mag_calibration()) print_mag_calibration(env->status().mag_calibration());
+      if (env->status().has_mag_calibration())
+        print_mag_calibration(env->status().mag_calibration());
       if (env->status().has_slam()) {
         const v1::SlamStatus& m = env->status().slam();
-        std::printf("slam:     %s, %llu keyframes, %llu map points (%llu maps), %llu of %llu frames "
-                    "tracked, %llu dropped, %llu tracking losses, %llu images skipped\n",
-                    m.state().c_str(), static_cast<unsigned long long>(m.keyframes()),
-                    static_cast<unsigned long long>(m.map_points()),
-                    static_cast<unsigned long long>(m.maps()),
-                    static_cast<unsigned long long>(m.frames_tracked()),
-                    static_cast<unsigned long long>(m.frames()),
-                    static_cast<unsigned long long>(m.frames_dropped()),
-                    static_cast<unsigned long long>(m.tracking_losses()),
-                    static_cast<unsigned long long>(m.images_skipped()));
+        std::printf(
+            "slam:     %s, %llu keyframes, %llu map points (%llu maps), %llu of %llu frames "
+            "tracked, %llu dropped, %llu tracking losses, %llu images skipped\n",
+            m.state().c_str(), static_cast<unsigned long long>(m.keyframes()),
+            static_cast<unsigned long long>(m.map_points()),
+            static_cast<unsigned long long>(m.maps()),
+            static_cast<unsigned long long>(m.frames_tracked()),
+            static_cast<unsigned long long>(m.frames()),
+            static_cast<unsigned long long>(m.frames_dropped()),
+            static_cast<unsigned long long>(m.tracking_losses()),
+            static_cast<unsigned long long>(m.images_skipped()));
       }
     }
     return 0;

@@ -234,8 +234,10 @@ TEST_F(RunProcess, AForeignStoredCalibrationIsNamedIgnoredAndShownInTheStatus) {
     const auto r = run({GEOPOSECTL_BINARY, "--socket", rig_.socket(), "status", "--json"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const json st = json::parse(r.out);
-    if (st.contains("mag_calibration")) calibration = st["mag_calibration"];
-    else std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (st.contains("mag_calibration"))
+      calibration = st["mag_calibration"];
+    else
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_FALSE(calibration.is_null()) << server.err();
   EXPECT_EQ(calibration["source"], "learned");

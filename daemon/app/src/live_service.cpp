@@ -171,11 +171,13 @@ struct LiveService::Impl {
     if (dev.gnss0 && !cal.gnss0)
       spdlog::warn("no calibration.gnss0: antenna assumed at the IMU (p_imu_antenna = 0)");
     CalibrationKeeperOptions ko;
-    ko.directory = state_directory(std::getenv("STATE_DIRECTORY"), running().service.state_directory);
+    ko.directory =
+        state_directory(std::getenv("STATE_DIRECTORY"), running().service.state_directory);
     ko.device = mag_device(dev);
     if (!ko.directory)
-      spdlog::info("no state directory ($STATE_DIRECTORY, service.state_directory): the "
-                   "magnetometer calibration is not kept across restarts");
+      spdlog::info(
+          "no state directory ($STATE_DIRECTORY, service.state_directory): the "
+          "magnetometer calibration is not kept across restarts");
     keeper.emplace(ko);
     start_publisher();
     start_pipeline();
