@@ -6,6 +6,7 @@
 
 #include <numbers>
 
+#include "geoposed/fusion/chi_square.hpp"
 #include "geoposed/fusion/estimator.hpp"
 #include "geoposed/fusion/so3.hpp"
 #include "synthetic.hpp"
@@ -21,6 +22,12 @@ struct ResetRun {
   double final_yaw_error = 0.0;
   EstimatorCounters counters;
   std::optional<YawResetEvent> last;
+  /// Right after the first reset: NEES of the tilt (2 dof, about the W horizontal axes)
+  /// and gyro bias (3 dof) errors against the filter's covariance of them.
+  double nees_tilt_bg_after_first_reset = -1.0;
+  double first_reset_s = -1.0;
+  /// Largest yaw error from 10 s after the first reset to the end.
+  double max_yaw_error_after_first_reset = 0.0;
 };
 
 ResetRun run_from_wrong_yaw(bool reset_enabled) {
@@ -33,9 +40,29 @@ ResetRun run_from_wrong_yaw(bool reset_enabled) {
   st0.x.q_WB = Eigen::AngleAxisd(60.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitZ()) * st0.x.q_WB;
   st0.P = testing::initial_covariance(st0.x.q_WB);  // yaw sigma ~3 deg: confidently wrong
   est.initialise(st0, sc.imu.front());
-  testing::feed(
-      est, sc, [](std::size_t) { return DurationNs{100'000'000}; }, [](std::size_t) {});
   ResetRun r;
+  testing::feed(
+      est, sc, [](std::size_t) { return DurationNs{100'000'000}; },
+      [&](std::size_t k) {
+        const FilterState& st = est.state();
+        const NominalState& truth = sc.truth[k];
+        const double t = to_seconds(truth.t_ns - sc.truth.front().t_ns);
+        if (est.counters().yaw_resets >= 1 && r.first_reset_s < 0.0) {
+          r.first_reset_s = t;
+          // Errors in W (theta_W = R theta_B): tilt = its E, N components.
+          const ErrorVector e = state_error(truth, st.x);
+          const Eigen::Matrix3d R = st.x.q_WB.toRotationMatrix();
+          Eigen::Matrix<double, 5, kErrorDim> A = Eigen::Matrix<double, 5, kErrorDim>::Zero();
+          A.block<2, 3>(0, ErrorIndex::kTheta) = R.topRows<2>();
+          A.block<3, 3>(2, ErrorIndex::kBg) = Eigen::Matrix3d::Identity();
+          const Eigen::Matrix<double, 5, 1> d = A * e;
+          const Eigen::Matrix<double, 5, 5> S = A * st.P * A.transpose();
+          r.nees_tilt_bg_after_first_reset = d.dot(S.ldlt().solve(d));
+        }
+        if (r.first_reset_s >= 0.0 && t > r.first_reset_s + 10.0)
+          r.max_yaw_error_after_first_reset =
+              std::max(r.max_yaw_error_after_first_reset, yaw_error(st, truth));
+      });
   r.final_yaw_error = yaw_error(est.state(), sc.truth.back());
   r.counters = est.counters();
   r.last = est.last_yaw_reset();
@@ -60,6 +87,31 @@ TEST(YawReset, FiresAndBringsAFilterThatStartedSixtyDegreesOffMostOfTheWayBack) 
   EXPECT_EQ(without.counters.yaw_resets, 0u);
   EXPECT_GT(without.final_yaw_error, 45.0 * std::numbers::pi / 180.0);
   EXPECT_GT(without.final_yaw_error, 3.0 * with.final_yaw_error);
+}
+
+}  // namespace
+}  // namespace geoposed::fusion
+
+namespace geoposed::fusion {
+namespace {
+
+// What a wrong yaw leaves behind. On a turn the horizontal acceleration a filter with a
+// wrong yaw predicts is off by (Rz(psi) - I) a; the filter explains part of it with a tilt
+// error held in place by a gyro-bias error (b_g = -w x tilt keeps a tilt constant in B
+// while B turns; on this circle ~1.4 deg and ~0.005 rad/s, 5 sigma of the prior). A reset
+// that puts the yaw right but keeps the tilt and the gyro bias with the confident
+// covariance they had under the wrong yaw leaves the filter on that solution: the next
+// GNSS velocities turn the yaw back ~30 deg. So, right after the reset, the covariance
+// must cover the tilt and gyro-bias errors (NEES within the 99.9% chi-square bound for 5
+// dof), and the yaw must then stay near the GSF's.
+TEST(YawReset, AfterTheResetTheCovarianceCoversTheTiltAndGyroBiasLearnedUnderTheWrongYaw) {
+  const ResetRun with = run_from_wrong_yaw(true);
+  ASSERT_GE(with.first_reset_s, 0.0);
+  EXPECT_LT(with.nees_tilt_bg_after_first_reset, chi_square_quantile(0.999, 5))
+      << "reset at " << with.first_reset_s << " s";
+  // The GSF's yaw sigma at the reset is ~13 deg: the filter may wander within it, not to
+  // the wrong-yaw solution 30 deg away.
+  EXPECT_LT(with.max_yaw_error_after_first_reset, 15.0 * std::numbers::pi / 180.0);
 }
 
 }  // namespace
