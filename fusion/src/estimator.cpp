@@ -1,5 +1,6 @@
 #include "geoposed/fusion/estimator.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -25,35 +26,59 @@ double yaw_variance(const FilterState& st) {
   return u.dot(st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) * u);
 }
 
+/// The initialiser's roll/pitch sigma for a moving start or one from the GSF is this times
+/// InitialSigmas::roll_pitch_rad (the mean specific force holds walking accelerations).
+constexpr double kMovingTiltSigmaFactor = 3.0;
+
 /// Replaces the yaw of st by yaw_rad with variance sigma^2 (roll and pitch kept).
-/// q <- Rz(d) q = q Exp(d u), u = R^T e_z (world up in B). The world-frame tilt error
-/// is unchanged, so the body-frame error's components normal to u turn by -d about u;
-/// the component along u (yaw) is replaced: theta' = Pi Rot(-d u) theta + yaw noise,
-/// Pi = I - u u^T.
-void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, const YawResetTuning& c) {
+/// q <- Rz(d) q = q Exp(d u), u = R^T e_z (world up in B).
+///
+/// A wrong yaw does not stay in the yaw: on a turn the filter explains the horizontal
+/// acceleration it mispredicts, (Rz(psi) - I) a, with a tilt error that a gyro-bias error
+/// holds in place (b_g = -w x tilt keeps a tilt fixed in B while B turns), and with the
+/// accelerometer bias; all of them with the confident covariance they had under the wrong
+/// yaw. Kept as they are, the next GNSS velocities turn the yaw back onto that solution
+/// (YawReset test: ~30 deg from the GSF's yaw). So the reset re-initialises what a yaw
+/// error is absorbed into, as the initialiser does for a moving start from the GSF: the
+/// orientation gets the tilt sigma of a moving start (at least its current one) and the
+/// GSF's yaw variance along u, uncorrelated from the other states (PX4's
+/// uncorrelateQuatFromOtherStates); the gyro and accelerometer biases get at least their
+/// initial sigmas and velocity and position the reset's (PX4 resets both to GNSS), each
+/// uncorrelated. The means stay: they are the best guess there is.
+void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, const YawResetTuning& c,
+               const InitialSigmas& init) {
   const double d = wrap_angle(yaw_rad - yaw_of(st.x.q_WB));
   const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
   st.x.q_WB = (Eigen::AngleAxisd(d, Eigen::Vector3d::UnitZ()) * st.x.q_WB).normalized();
+  // The world-frame tilt error is unchanged by the rotation about W's up, so the current
+  // tilt covariance in the new body frame is Pi Rot(-d u) P_theta Rot(-d u)^T Pi.
   const Eigen::Matrix3d Pi = Eigen::Matrix3d::Identity() - u * u.transpose();
-  ErrorCovariance M = ErrorCovariance::Identity();
-  M.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) =
-      Pi * Eigen::AngleAxisd(-d, u).toRotationMatrix();
-  ErrorCovariance P = M * st.P * M.transpose();
-  P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) += sigma_rad * sigma_rad * u * u.transpose();
-  // The accelerometer bias, velocity and position learned under the wrong yaw are in
-  // doubt: their variances are raised and their correlations dropped.
-  const auto loosen = [&P](int first, double sigma) {
+  const Eigen::Matrix3d M = Pi * Eigen::AngleAxisd(-d, u).toRotationMatrix();
+  const Eigen::Matrix3d P_tilt =
+      M * st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) * M.transpose();
+  const double tilt_var =
+      std::max(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(P_tilt).eigenvalues().maxCoeff(),
+               std::pow(kMovingTiltSigmaFactor * init.roll_pitch_rad, 2));
+  ErrorCovariance& P = st.P;
+  const auto uncorrelate = [&P](int first) {
     for (int i = first; i < first + 3; ++i) {
-      const double var = std::max(P(i, i), sigma * sigma);
+      const double var = P(i, i);
       P.row(i).setZero();
       P.col(i).setZero();
       P(i, i) = var;
     }
   };
-  loosen(ErrorIndex::kBa, c.accel_bias_sigma);
+  uncorrelate(ErrorIndex::kTheta);
+  P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) =
+      tilt_var * Pi + sigma_rad * sigma_rad * u * u.transpose();
+  const auto loosen = [&P, &uncorrelate](int first, double sigma) {
+    uncorrelate(first);
+    for (int i = first; i < first + 3; ++i) P(i, i) = std::max(P(i, i), sigma * sigma);
+  };
+  loosen(ErrorIndex::kBg, init.gyro_bias);
+  loosen(ErrorIndex::kBa, std::max(c.accel_bias_sigma, init.accel_bias));
   loosen(ErrorIndex::kV, c.velocity_sigma_mps);
   loosen(ErrorIndex::kP, c.position_sigma_m);
-  st.P = P;
   symmetrize(st.P);
 }
 
@@ -578,7 +603,7 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     return;
   }
   if (const auto* y = std::get_if<YawReset>(&q.m)) {
-    reset_yaw(st, y->yaw_rad, y->sigma_rad, config_.yaw_reset);
+    reset_yaw(st, y->yaw_rad, y->sigma_rad, config_.yaw_reset, config_.init.sigmas);
     return;
   }
   if (const auto* p = std::get_if<PoseMeasurement>(&q.m)) {
