@@ -43,6 +43,7 @@ struct BenchArgs {
   std::optional<double> duration;
   bool no_slam = false;
   bool no_camera = false;
+  std::string config;
   std::optional<double> pose_rate;
   std::string work_dir;
   std::string executable;
@@ -185,6 +186,7 @@ int run_bench(const BenchArgs& a) {
     }
     b.duration_s = a.duration;
     b.no_slam = a.no_slam;
+    b.config = a.config;
     b.no_camera = a.no_camera;
     // Without images filter.tum would have rows at GNSS fixes only, and an outage none.
     b.pose_rate_hz = a.pose_rate.value_or(a.no_camera ? 10.0 : 0.0);
@@ -254,6 +256,10 @@ void register_bench(CLI::App& app, int& exit_code) {
   batch->add_option("--duration", a->duration, "Passed to simulate as --duration S")
       ->check(cli::positive_number());
   batch->add_flag("--no-slam", a->no_slam, "Passed to replay");
+  batch
+      ->add_option("--config", a->config,
+                   "Passed to replay: the service's configuration file (e.g. its fusion: section)")
+      ->check(CLI::ExistingFile);
   batch->add_flag("--no-camera", a->no_camera, "Passed to simulate: sessions without images");
   batch
       ->add_option("--pose-rate", a->pose_rate,

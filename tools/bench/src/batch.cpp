@@ -386,6 +386,10 @@ BatchReport run_batch(const BatchOptions& options) {
           std::vector<std::string> rep = {options.executable.string(), "replay",
                                           rec.session.string(), "--out", rec.result_dir.string()};
           if (options.no_slam) rep.push_back("--no-slam");
+          if (!options.config.empty()) {
+            rep.push_back("--config");
+            rep.push_back(fs::absolute(options.config).string());
+          }
           if (options.pose_rate_hz > 0) {
             rep.push_back("--pose-rate");
             rep.push_back(fmt::format("{}", options.pose_rate_hz));

@@ -153,6 +153,7 @@ ordered_json to_json(const BatchReport& b) {
                   {"seeds", o.seeds},
                   {"duration_s", opt(o.duration_s)},
                   {"no_slam", o.no_slam},
+                  {"config", o.config.empty() ? ordered_json(nullptr) : ordered_json(o.config.string())},
                   {"no_camera", o.no_camera},
                   {"work_dir", o.work_dir.string()},
                   {"executable", o.executable.string()},

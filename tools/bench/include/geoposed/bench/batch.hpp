@@ -45,6 +45,8 @@ struct BatchOptions {
   std::vector<std::uint64_t> seeds;
   std::optional<double> duration_s;  ///< passed to simulate as --duration
   bool no_slam = false;              ///< passed to replay
+  /// Passed to replay as --config (the service's configuration file, e.g. its fusion: section).
+  std::filesystem::path config;
   bool no_camera = false;            ///< passed to simulate (no images: fusion-only runs)
   double pose_rate_hz = 0;           ///< passed to replay as --pose-rate when > 0
   std::filesystem::path work_dir;    ///< sessions go to WORK/<scenario>[-<profile>]-<seed>
