@@ -15,12 +15,16 @@ add_library(geoposed_slam STATIC
   src/visual_slam.cpp
   src/slam_map.cpp
   src/keyframe_policy.cpp
+  # slam-loop: loop closure (descriptors, detection, verification, merging)
+  src/keyframe_descriptors.cpp
+  src/loop_closer.cpp
 )
 add_library(geoposed::slam ALIAS geoposed_slam)
 target_include_directories(geoposed_slam PUBLIC include)
 target_link_libraries(geoposed_slam
   PUBLIC geoposed::core geoposed::options opencv_core Eigen3::Eigen
   PRIVATE opencv_imgproc opencv_video opencv_calib3d  # front end
+  PRIVATE opencv_features2d  # slam-loop: ORB descriptors, Hamming matching
   PRIVATE opengv  # slam-geometry
   PRIVATE Ceres::ceres  # slam-ba
 )

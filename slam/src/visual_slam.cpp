@@ -9,6 +9,7 @@
 #include "geoposed/slam/bundle_adjuster.hpp"
 #include "geoposed/slam/camera_model.hpp"
 #include "geoposed/slam/geometry.hpp"
+#include "geoposed/slam/keyframe_descriptors.hpp"
 #include "geoposed/slam/keyframe_policy.hpp"
 
 namespace geoposed::slam {
@@ -44,7 +45,8 @@ VisualSlam::VisualSlam(const CameraCalibration& camera, const Eigen::Vector3d& p
       tracker_(CameraModel(camera), config_.tracker),
       T_C_B_(Pose::from_isometry(camera.T_cam_imu)),
       p_C_antenna_(T_C_B_ * p_imu_antenna),
-      focal_px_(tracker_.camera().focal_px()) {}
+      focal_px_(tracker_.camera().focal_px()),
+      loop_closer_(config_.loop) {}
 
 RansacConfig VisualSlam::ransac() const {
   RansacConfig r;
@@ -211,8 +213,11 @@ SlamFrameResult VisualSlam::process(const SlamFrame& frame) {
         .since_last_keyframe_ns = frame.t_ns - last.t_ns,
         .median_parallax_rad = median_parallax_rad(last.bearings, bearings, R_last_cur)};
     if (is_new_keyframe(candidate, config_.keyframes)) {
-      ScopedTimer ba_timer(stats_.timings.local_ba_s);
-      add_keyframe(tracked, frame, *T_W_C, result);
+      {
+        ScopedTimer ba_timer(stats_.timings.local_ba_s);
+        add_keyframe(tracked, frame, *T_W_C, result);
+      }
+      if (config_.loop.enabled) close_loop(tracked, frame, result);
     }
   }
   return result;
@@ -388,6 +393,31 @@ void VisualSlam::triangulate_new_points(std::uint64_t keyframe_id) {
     if (const auto p = triangulate(views, config_.triangulation))
       map_.set_point(fid, *p, std::move(kfs));
   }
+}
+
+void VisualSlam::close_loop(const TrackedFrame& tracked, const SlamFrame& frame,
+                            SlamFrameResult& result) {
+  std::optional<LoopClosure> loop;
+  {
+    ScopedTimer timer(stats_.timings.loop_closure_s);
+    Keyframe& kf = map_.last_keyframe();
+    kf.descriptors = compute_descriptors(frame.image, tracked.features);
+    loop = loop_closer_.detect(map_, kf.id, ransac());
+    if (loop) loop_closer_.merge(map_, *loop);
+    const LoopCloserStats& s = loop_closer_.stats();
+    stats_.loop_candidates_tried = s.candidates_tried;
+    stats_.loop_verified = s.verified;
+    stats_.loop_closures = s.closed;
+    stats_.loop_points_merged = s.points_merged;
+  }
+  if (!loop) return;
+  // The merged points tie the new keyframe to the old ones: the whole map is adjusted.
+  ScopedTimer timer(stats_.timings.global_ba_s);
+  bundle_adjust_window(0, config_.global_ba, result.keyframes);
+  ++stats_.global_bas;
+  last_keyframe_tracked_ = 0;
+  for (const auto& [fid, f] : map_.last_keyframe().bearings)
+    if (map_.point(fid)) ++last_keyframe_tracked_;
 }
 
 void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,

@@ -20,3 +20,7 @@ geoposed_test(slam_ba_tests
   SOURCES reprojection_error_test.cpp gnss_anchor_error_test.cpp relative_pose_error_test.cpp
           pose_prior_error_test.cpp bundle_adjuster_test.cpp
   LIBS geoposed::slam Ceres::ceres)
+
+# slam-loop: keyframe descriptors and LoopCloser on a synthetic map with a loop.
+geoposed_test(slam_loop_tests SOURCES loop_closer_test.cpp
+  LIBS geoposed::slam opencv_imgproc)

@@ -363,13 +363,16 @@ ReplayResult run_replay(const ReplayOptions& options) {
                  {"gate_rejections", s.gate_rejections},
                  {"gnss_fixes", s.gnss_fixes},
                  {"images_skipped", skipped_images},
-                 {"loop_closures", 0},
+                 {"loop_candidates_tried", s.loop_candidates_tried},
+                 {"loop_verified", s.loop_verified},
+                 {"loop_closures", s.loop_closures},
                  {"timings_s",
                   {{"image_load", s.timings.image_load_s},
                    {"front_end", s.timings.front_end_s},
                    {"tracking", s.timings.tracking_s},
                    {"local_ba", s.timings.local_ba_s},
-                   {"global_ba", s.timings.global_ba_s}}}};
+                   {"global_ba", s.timings.global_ba_s},
+                   {"loop_closure", s.timings.loop_closure_s}}}};
   } else {
     j["slam"] = slam_note;
   }

@@ -139,6 +139,10 @@ SlamStageStats SlamStage::stats() const {
   s.recoveries = v.recoveries;
   s.map_resets = v.map_resets;
   s.gate_rejections = v.gate_rejections;
+  s.loop_candidates_tried = v.loop_candidates_tried;
+  s.loop_verified = v.loop_verified;
+  s.loop_closures = v.loop_closures;
+  s.timings.loop_closure_s = v.timings.loop_closure_s;
   s.timings.front_end_s = v.timings.front_end_s;
   s.timings.tracking_s = v.timings.tracking_s;
   s.timings.local_ba_s = v.timings.local_ba_s;

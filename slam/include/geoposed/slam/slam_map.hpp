@@ -16,6 +16,7 @@
 #include "geoposed/core/pose.hpp"
 #include "geoposed/core/time.hpp"
 #include "geoposed/slam/bundle_adjuster.hpp"
+#include "geoposed/slam/keyframe_descriptors.hpp"
 
 namespace geoposed::slam {
 
@@ -27,6 +28,9 @@ struct Keyframe {
   Eigen::Matrix<double, 6, 6> prior_covariance = Eigen::Matrix<double, 6, 6>::Identity();
   /// Unit bearings in C of the features seen in this keyframe, by feature id.
   std::map<std::uint64_t, Eigen::Vector3d> bearings;
+  /// ORB descriptors of (some of) those features, by feature id (loop closure); empty
+  /// when the keyframe has none.
+  DescriptorMap descriptors;
   std::optional<BaGnssAnchor> anchor;  ///< a GNSS fix at (about) t_ns, once it arrived
   std::uint32_t revision = 0;
   bool published = false;  ///< a KeyframeUpdate was given (the next one is revision + 1)

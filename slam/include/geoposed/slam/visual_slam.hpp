@@ -12,6 +12,9 @@
 //            new keyframe  -> triangulate new points; local bundle adjustment over a
 //                             sliding window (reprojection + GNSS anchors + IMU-track
 //                             relative poses); cull points
+//            new keyframe  -> loop closure (loop_closer.hpp): ORB descriptors at its
+//                             features, old keyframes nearby matched and verified (P3P
+//                             RANSAC); the matched points merged, then a global BA
 //   finish()               -> global bundle adjustment over all keyframes
 //
 // No threads, no I/O: the same inputs in the same order give the same outputs. The
@@ -29,6 +32,7 @@
 #include "geoposed/core/pose_estimate.hpp"
 #include "geoposed/core/time.hpp"
 #include "geoposed/slam/feature_tracker.hpp"
+#include "geoposed/slam/loop_closer.hpp"
 #include "geoposed/slam/slam_map.hpp"
 #include "geoposed/slam/visual_slam_config.hpp"
 
@@ -78,7 +82,8 @@ struct SlamTimings {
   double front_end_s = 0;  ///< feature tracking
   double tracking_s = 0;   ///< initialisation and P3P
   double local_ba_s = 0;   ///< triangulation, local BA, culling
-  double global_ba_s = 0;  ///< finish() and map resets
+  double global_ba_s = 0;  ///< finish(), map resets and loop closures
+  double loop_closure_s = 0;  ///< descriptors, loop detection and verification, merging
 };
 
 struct SlamStats {
@@ -95,6 +100,10 @@ struct SlamStats {
   std::uint64_t points_culled = 0;
   std::uint64_t local_bas = 0;
   std::uint64_t global_bas = 0;
+  std::uint64_t loop_candidates_tried = 0;  ///< old keyframes matched and verified
+  std::uint64_t loop_verified = 0;          ///< passed P3P RANSAC verification
+  std::uint64_t loop_closures = 0;          ///< merged and globally adjusted
+  std::uint64_t loop_points_merged = 0;
   SlamTimings timings;
 };
 
@@ -133,6 +142,9 @@ class VisualSlam {
   void add_keyframe(const TrackedFrame& tracked, const SlamFrame& frame, const Pose& T_W_C,
                     SlamFrameResult& result);
   void triangulate_new_points(std::uint64_t keyframe_id);
+  /// After a new keyframe (the map's last): its descriptors, then loop detection; a
+  /// verified loop is merged and the whole map adjusted.
+  void close_loop(const TrackedFrame& tracked, const SlamFrame& frame, SlamFrameResult& result);
   /// BA over the last `window` keyframes (all when window <= 0); appends the updates.
   void bundle_adjust_window(int window, const BaOptions& options,
                             std::vector<KeyframeUpdate>& updates);
@@ -150,6 +162,7 @@ class VisualSlam {
 
   TrackingState state_ = TrackingState::kNotInitialised;
   SlamMap map_;
+  LoopCloser loop_closer_;
   std::optional<Keyframe> init_keyframe_;  ///< the first keyframe while initialising
   std::uint64_t next_keyframe_id_ = 0;
   int lost_in_row_ = 0;

@@ -10,6 +10,7 @@
 #include "geoposed/slam/feature_tracker.hpp"
 #include "geoposed/slam/geometry.hpp"
 #include "geoposed/slam/keyframe_policy.hpp"
+#include "geoposed/slam/loop_closer.hpp"
 
 namespace geoposed::slam {
 
@@ -19,6 +20,9 @@ struct VisualSlamConfig {
   TriangulationConfig triangulation;
   BaOptions local_ba;
   BaOptions global_ba{.max_iterations = 20};
+  /// Loop closure after each keyframe (descriptors, candidates, verification, merge;
+  /// a global bundle adjustment when a loop closes).
+  LoopCloserConfig loop;
 
   /// RANSAC thresholds in pixels (converted with the camera's focal length).
   double ransac_threshold_px = 2.0;

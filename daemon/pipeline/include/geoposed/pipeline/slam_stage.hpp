@@ -60,6 +60,7 @@ struct SlamStageTimings {
   double tracking_s = 0;
   double local_ba_s = 0;
   double global_ba_s = 0;
+  double loop_closure_s = 0;
 };
 
 /// What the stage did, for summary.json's "slam".
@@ -74,6 +75,9 @@ struct SlamStageStats {
   std::uint64_t recoveries = 0;
   std::uint64_t map_resets = 0;
   std::uint64_t gate_rejections = 0;
+  std::uint64_t loop_candidates_tried = 0;
+  std::uint64_t loop_verified = 0;
+  std::uint64_t loop_closures = 0;
   std::uint64_t gnss_fixes = 0;
   std::map<std::string, std::uint64_t> images_skipped;  ///< missing, unreadable, wrong_size
   SlamStageTimings timings;
