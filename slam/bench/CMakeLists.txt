@@ -14,3 +14,8 @@ target_link_libraries(geoposed_geometry_bench PRIVATE geoposed::slam benchmark::
 add_executable(geoposed_ba_bench ba_bench.cpp)
 target_include_directories(geoposed_ba_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/slam)
 target_link_libraries(geoposed_ba_bench PRIVATE geoposed::slam benchmark::benchmark)
+
+# slam-loop: loop detection + verification on the tests' synthetic loop (loop_scene.hpp).
+add_executable(geoposed_loop_bench loop_bench.cpp)
+target_include_directories(geoposed_loop_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/slam)
+target_link_libraries(geoposed_loop_bench PRIVATE geoposed::slam opencv_imgproc benchmark::benchmark)
