@@ -48,6 +48,11 @@ LoopCloser::LoopCloser(LoopCloserConfig config) : config_(config) {}
 
 std::vector<std::uint64_t> LoopCloser::candidates(const SlamMap& map,
                                                   std::uint64_t current) const {
+  return candidates_in(map, map, current, true);
+}
+
+std::vector<std::uint64_t> LoopCloser::candidates_in(const SlamMap& old_map, const SlamMap& map,
+                                                     std::uint64_t current, bool same_map) const {
   std::vector<std::uint64_t> out;
   const auto cur_it = map.keyframes().find(current);
   if (cur_it == map.keyframes().end() || cur_it->second.descriptors.empty()) return out;
@@ -58,8 +63,9 @@ std::vector<std::uint64_t> LoopCloser::candidates(const SlamMap& map,
     if (const MapPoint* p = map.point(fid)) connected.insert(p->keyframes.begin(), p->keyframes.end());
   const Eigen::Vector3d axis = optical_axis(cur.T_W_C);
   std::vector<std::pair<double, std::uint64_t>> scored;
-  for (const auto& [id, kf] : map.keyframes()) {
-    if (id == current || kf.descriptors.empty() || connected.count(id)) continue;
+  for (const auto& [id, kf] : old_map.keyframes()) {
+    if (same_map && (id == current || connected.count(id))) continue;
+    if (kf.descriptors.empty()) continue;
     if (cur.t_ns - kf.t_ns < config_.min_age_ns) continue;
     const double d = (kf.T_W_C.p - cur.T_W_C.p).norm();
     if (d > config_.search_radius_m + config_.search_sigmas * position_sigma(cur, kf)) continue;
@@ -77,10 +83,16 @@ std::vector<std::uint64_t> LoopCloser::candidates(const SlamMap& map,
 
 LoopVerification LoopCloser::verify(const SlamMap& map, std::uint64_t current,
                                     std::uint64_t old, const RansacConfig& ransac) const {
+  return verify_in(map, map, current, old, ransac);
+}
+
+LoopVerification LoopCloser::verify_in(const SlamMap& old_map, const SlamMap& map,
+                                       std::uint64_t current, std::uint64_t old,
+                                       const RansacConfig& ransac) const {
   LoopVerification out;
-  const auto& kfs = map.keyframes();
-  const auto cur_it = kfs.find(current), old_it = kfs.find(old);
-  if (cur_it == kfs.end() || old_it == kfs.end()) {
+  const auto& kfs = old_map.keyframes();
+  const auto cur_it = map.keyframes().find(current), old_it = kfs.find(old);
+  if (cur_it == map.keyframes().end() || old_it == kfs.end()) {
     out.rejected = "no such keyframe";
     return out;
   }
@@ -95,7 +107,7 @@ LoopVerification LoopCloser::verify(const SlamMap& map, std::uint64_t current,
     it = old_it;
     for (int i = 0; i < config_.neighbour_keyframes && std::next(it) != kfs.end(); ++i)
       old_kfs.insert((++it)->first);
-    old_kfs.erase(current);
+    if (&old_map == &map) old_kfs.erase(current);
   }
   std::vector<std::uint64_t> old_ids;
   std::vector<const OrbDescriptor*> old_desc;
@@ -103,7 +115,7 @@ LoopVerification LoopCloser::verify(const SlamMap& map, std::uint64_t current,
     std::set<std::uint64_t> seen;
     for (std::uint64_t k : old_kfs)
       for (const auto& [fid, f] : kfs.at(k).bearings) {
-        const MapPoint* p = map.point(fid);
+        const MapPoint* p = old_map.point(fid);
         if (!p || !seen.insert(fid).second) continue;
         const OrbDescriptor* best = nullptr;
         TimestampNs best_dt = 0;
@@ -148,7 +160,7 @@ LoopVerification LoopCloser::verify(const SlamMap& map, std::uint64_t current,
     if (j < 0 || bwd[static_cast<std::size_t>(j)] != static_cast<int>(i)) continue;  // mutual
     matches.emplace_back(cur_ids[i], old_ids[static_cast<std::size_t>(j)]);
     f_C.push_back(cur.bearings.at(cur_ids[i]));
-    p_W.push_back(map.point(old_ids[static_cast<std::size_t>(j)])->p_W);
+    p_W.push_back(old_map.point(old_ids[static_cast<std::size_t>(j)])->p_W);
   }
   out.matches = static_cast<int>(matches.size());
   if (out.matches < config_.min_matches) {
@@ -174,6 +186,7 @@ LoopVerification LoopCloser::verify(const SlamMap& map, std::uint64_t current,
   LoopClosure loop;
   loop.current_keyframe = current;
   loop.old_keyframe = old;
+  loop.retired_map = &old_map != &map;
   loop.T_W_C_verified = abs.T_W_C;
   loop.matches = static_cast<int>(matches.size());
   for (int i : abs.inliers) loop.merges.push_back(matches[static_cast<std::size_t>(i)]);
@@ -197,7 +210,28 @@ std::optional<LoopClosure> LoopCloser::detect(const SlamMap& map, std::uint64_t 
       return v.loop;
     }
   }
+  for (auto r = retired_.rbegin(); r != retired_.rend(); ++r)
+    for (std::uint64_t old : candidates_in(*r, map, current, false)) {
+      ++stats_.candidates_tried;
+      LoopVerification v = verify_in(*r, map, current, old, ransac);
+      if (v.loop) {
+        ++stats_.verified;
+        return v.loop;
+      }
+    }
   return std::nullopt;
+}
+
+void LoopCloser::archive(const SlamMap& map) {
+  if (!config_.enabled || map.empty() || config_.max_retired_maps <= 0) return;
+  retired_.push_back(map);
+  while (static_cast<int>(retired_.size()) > config_.max_retired_maps) retired_.erase(retired_.begin());
+}
+
+void LoopCloser::closed_against_retired(const LoopClosure& loop, TimestampNs t_ns) {
+  (void)loop;
+  ++stats_.closed;
+  last_closure_t_ns_ = t_ns;
 }
 
 int LoopCloser::merge(SlamMap& map, const LoopClosure& loop) {

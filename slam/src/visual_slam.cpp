@@ -403,7 +403,17 @@ void VisualSlam::close_loop(const TrackedFrame& tracked, const SlamFrame& frame,
     Keyframe& kf = map_.last_keyframe();
     kf.descriptors = compute_descriptors(frame.image, tracked.features);
     loop = loop_closer_.detect(map_, kf.id, ransac());
-    if (loop) loop_closer_.merge(map_, *loop);
+    if (loop && !loop->retired_map) {
+      loop_closer_.merge(map_, *loop);
+    } else if (loop) {
+      // The old map is retired: the keyframe's pose in it is the constraint.
+      const LoopCloserConfig& c = config_.loop;
+      Matrix6d cov = Matrix6d::Zero();
+      cov.diagonal().head<3>().setConstant(c.retired_prior_sigma_m * c.retired_prior_sigma_m);
+      cov.diagonal().tail<3>().setConstant(c.retired_prior_sigma_rad * c.retired_prior_sigma_rad);
+      kf.loop_prior = BaPosePrior{.keyframe_id = kf.id, .T_W_C = loop->T_W_C_verified, .covariance = cov};
+      loop_closer_.closed_against_retired(*loop, kf.t_ns);
+    }
     const LoopCloserStats& s = loop_closer_.stats();
     stats_.loop_candidates_tried = s.candidates_tried;
     stats_.loop_verified = s.verified;
@@ -474,6 +484,7 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
     problem.pose_priors.push_back(
         BaPosePrior{.keyframe_id = k, .T_W_C = kf.T_W_C_prior, .covariance = kf.prior_covariance});
     if (kf.anchor) problem.gnss_anchors.push_back(*kf.anchor);
+    if (kf.loop_prior) problem.pose_priors.push_back(*kf.loop_prior);
     if (previous) {
       const Keyframe& a = kfs.at(*previous);
       const double dt = to_seconds(kf.t_ns - a.t_ns);
@@ -528,6 +539,7 @@ void VisualSlam::reset_map(std::vector<KeyframeUpdate>& updates) {
       retired_keyframes_.push_back(
           KeyframeUpdate{.keyframe_id = id, .revision = kf.revision, .t_ns = kf.t_ns, .T_W_C = kf.T_W_C});
     for (const auto& [id, p] : map_.points()) retired_points_.push_back(p.p_W);
+    loop_closer_.archive(map_);
     ++stats_.map_resets;
   }
   map_.clear();

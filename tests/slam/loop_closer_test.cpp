@@ -227,6 +227,38 @@ TEST(LoopCloser, AfterAClosureTheNextKeyframesWaitMinInterval) {
   EXPECT_FALSE(closer.detect(s.map, cur - 1, ransac()));  // 1 s later in the other order: within 5 s
 }
 
+/// The keyframes [from, to) of `map` and the points they still see twice.
+SlamMap sub_map(const SlamMap& map, std::uint64_t from, std::uint64_t to) {
+  SlamMap out;
+  for (const auto& [id, kf] : map.keyframes())
+    if (id >= from && id < to) out.add_keyframe(kf);
+  for (const auto& [pid, p] : map.points()) {
+    std::vector<std::uint64_t> kfs;
+    for (std::uint64_t k : p.keyframes)
+      if (k >= from && k < to) kfs.push_back(k);
+    out.set_point(pid, p.p_W, kfs);
+  }
+  return out;
+}
+
+TEST(LoopCloser, ClosesAgainstARetiredMap) {
+  // Tracking was lost half way round: the first half is a retired map, the rest a new one.
+  const LoopScene s = make_loop_scene();
+  const std::uint64_t cur = last_id(s);
+  const SlamMap old_map = sub_map(s.map, 0, 30), new_map = sub_map(s.map, 30, cur + 1);
+  LoopCloser closer;
+  EXPECT_FALSE(closer.detect(new_map, cur, ransac())) << "nothing to find in the new map alone";
+  closer.archive(old_map);
+  const std::optional<LoopClosure> loop = closer.detect(new_map, cur, ransac());
+  ASSERT_TRUE(loop);
+  EXPECT_TRUE(loop->retired_map);
+  EXPECT_LT(loop->old_keyframe, 30u);
+  EXPECT_GE(static_cast<int>(loop->merges.size()), closer.config().min_inliers);
+  EXPECT_LT((loop->T_W_C_verified.p - s.T_W_C_true.at(cur).p).norm(), 0.3);
+  closer.closed_against_retired(*loop, new_map.keyframes().at(cur).t_ns);
+  EXPECT_EQ(closer.stats().closed, 1u);
+}
+
 cv::Mat noise_image(std::uint64_t seed) {
   cv::Mat img(240, 320, CV_8U);
   cv::RNG rng(seed);

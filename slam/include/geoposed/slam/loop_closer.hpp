@@ -40,6 +40,7 @@ struct LoopCloserConfig {
   DurationNs min_age_ns = 20 * kNanosecondsPerSecond;
   /// After a closure, none for this long (the next keyframes see the merged points anyway).
   DurationNs min_interval_ns = 5 * kNanosecondsPerSecond;
+  int max_retired_maps = 8;         ///< archived maps kept (the newest)
   /// Position search: radius [m] plus this many sigmas of the two keyframes' priors
   /// (sqrt of the sum of the traces of their position covariances).
   double search_radius_m = 4.0;
@@ -53,12 +54,19 @@ struct LoopCloserConfig {
   int min_matches = 20;             ///< descriptor matches to run RANSAC
   int min_inliers = 20;             ///< P3P RANSAC inliers to accept
   double max_correction_rad = 10.0 * 3.14159265358979 / 180.0;
+  /// A loop with a retired map becomes a pose prior on the new keyframe (its verified
+  /// pose) with these standard deviations.
+  double retired_prior_sigma_m = 0.10;
+  double retired_prior_sigma_rad = 0.3 * 3.14159265358979 / 180.0;
 };
 
 /// A verified loop: keyframe `current` sees the points of keyframe `old` (and neighbours).
 struct LoopClosure {
   std::uint64_t current_keyframe = 0;
   std::uint64_t old_keyframe = 0;
+  /// The old keyframe is in a retired map (archive(): before a map reset), not the
+  /// current one: its points cannot be merged; the verified pose is the constraint.
+  bool retired_map = false;
   /// The current keyframe's pose from P3P RANSAC against the old points.
   Pose T_W_C_verified;
   int matches = 0;  ///< descriptor matches
@@ -93,19 +101,32 @@ class LoopCloser {
   /// Matches `current` against `old` and verifies the matches; nullopt when rejected.
   LoopVerification verify(const SlamMap& map, std::uint64_t current, std::uint64_t old,
                           const RansacConfig& ransac) const;
-  /// Candidates, then verification, until one passes (counted in stats()).
+  /// Candidates in the current map first, then in the retired maps (nearest first in
+  /// each), then verification, until one passes (counted in stats()).
   std::optional<LoopClosure> detect(const SlamMap& map, std::uint64_t current,
                                     const RansacConfig& ransac);
   /// Fuses the loop's points into `map` (see the top of this file); returns how many.
   int merge(SlamMap& map, const LoopClosure& loop);
+  /// Keeps a map that VisualSlam retires (a reset after tracking loss) as a place to
+  /// recognise: later keyframes of a new map are matched against it too (every map is
+  /// in W through the priors, so its points are where a loop would put them).
+  void archive(const SlamMap& map);
+  /// Counts a retired-map loop as closed (the caller applied its pose constraint).
+  void closed_against_retired(const LoopClosure& loop, TimestampNs t_ns);
 
   const LoopCloserStats& stats() const { return stats_; }
   const LoopCloserConfig& config() const { return config_; }
 
  private:
   LoopCloserConfig config_;
+  LoopVerification verify_in(const SlamMap& old_map, const SlamMap& map, std::uint64_t current,
+                             std::uint64_t old, const RansacConfig& ransac) const;
+  std::vector<std::uint64_t> candidates_in(const SlamMap& old_map, const SlamMap& map,
+                                           std::uint64_t current, bool same_map) const;
+
   LoopCloserStats stats_;
   std::optional<TimestampNs> last_closure_t_ns_;
+  std::vector<SlamMap> retired_;  ///< archived maps, oldest first
 };
 
 }  // namespace geoposed::slam

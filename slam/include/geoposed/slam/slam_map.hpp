@@ -32,6 +32,8 @@ struct Keyframe {
   /// when the keyframe has none.
   DescriptorMap descriptors;
   std::optional<BaGnssAnchor> anchor;  ///< a GNSS fix at (about) t_ns, once it arrived
+  /// A loop closed against a retired map: this keyframe's pose there (loop_closer.hpp).
+  std::optional<BaPosePrior> loop_prior;
   std::uint32_t revision = 0;
   bool published = false;  ///< a KeyframeUpdate was given (the next one is revision + 1)
 };
