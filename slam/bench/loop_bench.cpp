@@ -57,7 +57,9 @@ void BM_OrbDescriptors200Features640x480(benchmark::State& state) {
   }
   for (auto _ : state) benchmark::DoNotOptimize(compute_descriptors(img, features));
 }
-BENCHMARK(BM_OrbDescriptors200Features640x480)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+BENCHMARK(BM_OrbDescriptors200Features640x480)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime();
 
 }  // namespace
 

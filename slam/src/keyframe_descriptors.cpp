@@ -23,10 +23,17 @@ cv::Mat to_grey(const cv::Mat& image) {
     return {};
   cv::Mat grey;
   switch (eight.channels()) {
-    case 1: grey = eight; break;
-    case 3: cv::cvtColor(eight, grey, cv::COLOR_BGR2GRAY); break;
-    case 4: cv::cvtColor(eight, grey, cv::COLOR_BGRA2GRAY); break;
-    default: return {};
+    case 1:
+      grey = eight;
+      break;
+    case 3:
+      cv::cvtColor(eight, grey, cv::COLOR_BGR2GRAY);
+      break;
+    case 4:
+      cv::cvtColor(eight, grey, cv::COLOR_BGRA2GRAY);
+      break;
+    default:
+      return {};
   }
   return grey;
 }
@@ -49,8 +56,8 @@ DescriptorMap compute_descriptors(const cv::Mat& image, const std::vector<Featur
     keypoints.push_back(kp);
   }
   // One pyramid level: the descriptors of the given keypoints at full resolution.
-  cv::Ptr<cv::ORB> orb = cv::ORB::create(static_cast<int>(keypoints.size()), 1.2F, 1, kPatchSize,
-                                         0, 2, cv::ORB::HARRIS_SCORE, kPatchSize);
+  cv::Ptr<cv::ORB> orb = cv::ORB::create(static_cast<int>(keypoints.size()), 1.2F, 1, kPatchSize, 0,
+                                         2, cv::ORB::HARRIS_SCORE, kPatchSize);
   cv::Mat descriptors;
   orb->compute(grey, keypoints, descriptors);
   if (descriptors.empty() || descriptors.type() != CV_8U || descriptors.cols != 32) return out;

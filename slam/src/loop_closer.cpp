@@ -46,8 +46,7 @@ std::vector<int> best_matches(const cv::Mat& query, const cv::Mat& train, int ma
 
 LoopCloser::LoopCloser(LoopCloserConfig config) : config_(config) {}
 
-std::vector<std::uint64_t> LoopCloser::candidates(const SlamMap& map,
-                                                  std::uint64_t current) const {
+std::vector<std::uint64_t> LoopCloser::candidates(const SlamMap& map, std::uint64_t current) const {
   return candidates_in(map, map, current, true);
 }
 
@@ -60,7 +59,8 @@ std::vector<std::uint64_t> LoopCloser::candidates_in(const SlamMap& old_map, con
   // Keyframes already connected to the current one through a shared point are no loop.
   std::set<std::uint64_t> connected;
   for (const auto& [fid, f] : cur.bearings)
-    if (const MapPoint* p = map.point(fid)) connected.insert(p->keyframes.begin(), p->keyframes.end());
+    if (const MapPoint* p = map.point(fid))
+      connected.insert(p->keyframes.begin(), p->keyframes.end());
   const Eigen::Vector3d axis = optical_axis(cur.T_W_C);
   std::vector<std::pair<double, std::uint64_t>> scored;
   for (const auto& [id, kf] : old_map.keyframes()) {
@@ -81,8 +81,8 @@ std::vector<std::uint64_t> LoopCloser::candidates_in(const SlamMap& old_map, con
   return out;
 }
 
-LoopVerification LoopCloser::verify(const SlamMap& map, std::uint64_t current,
-                                    std::uint64_t old, const RansacConfig& ransac) const {
+LoopVerification LoopCloser::verify(const SlamMap& map, std::uint64_t current, std::uint64_t old,
+                                    const RansacConfig& ransac) const {
   return verify_in(map, map, current, old, ransac);
 }
 
@@ -103,7 +103,8 @@ LoopVerification LoopCloser::verify_in(const SlamMap& old_map, const SlamMap& ma
   std::set<std::uint64_t> old_kfs{old};
   {
     auto it = old_it;
-    for (int i = 0; i < config_.neighbour_keyframes && it != kfs.begin(); ++i) old_kfs.insert((--it)->first);
+    for (int i = 0; i < config_.neighbour_keyframes && it != kfs.begin(); ++i)
+      old_kfs.insert((--it)->first);
     it = old_it;
     for (int i = 0; i < config_.neighbour_keyframes && std::next(it) != kfs.end(); ++i)
       old_kfs.insert((++it)->first);
@@ -225,7 +226,8 @@ std::optional<LoopClosure> LoopCloser::detect(const SlamMap& map, std::uint64_t 
 void LoopCloser::archive(const SlamMap& map) {
   if (!config_.enabled || map.empty() || config_.max_retired_maps <= 0) return;
   retired_.push_back(map);
-  while (static_cast<int>(retired_.size()) > config_.max_retired_maps) retired_.erase(retired_.begin());
+  while (static_cast<int>(retired_.size()) > config_.max_retired_maps)
+    retired_.erase(retired_.begin());
 }
 
 void LoopCloser::closed_against_retired(const LoopClosure& loop, TimestampNs t_ns) {
@@ -243,8 +245,10 @@ int LoopCloser::merge(SlamMap& map, const LoopClosure& loop) {
     const Eigen::Vector3d p_W = old_point->p_W;  // the old map's, seen by more keyframes
     const std::vector<std::uint64_t> old_observers = old_point->keyframes;
     std::vector<std::uint64_t> observers;
-    if (const MapPoint* p = map.point(fid)) observers = p->keyframes;
-    else observers.push_back(loop.current_keyframe);
+    if (const MapPoint* p = map.point(fid))
+      observers = p->keyframes;
+    else
+      observers.push_back(loop.current_keyframe);
     for (std::uint64_t k : old_observers) {
       Keyframe& kf = map.keyframe(k);
       const auto b = kf.bearings.find(old_id);

@@ -54,18 +54,18 @@ void adjust(SlamMap& map) {
   const Keyframe* previous = nullptr;
   for (const auto& [id, kf] : map.keyframes()) {
     if (previous)
-      problem.relative_poses.push_back(BaRelativePose{.keyframe_a = previous->id,
-                                                      .keyframe_b = id,
-                                                      .T_Ca_Cb = previous->T_W_C.inverse() * kf.T_W_C,
-                                                      .covariance = c});
+      problem.relative_poses.push_back(
+          BaRelativePose{.keyframe_a = previous->id,
+                         .keyframe_b = id,
+                         .T_Ca_Cb = previous->T_W_C.inverse() * kf.T_W_C,
+                         .covariance = c});
     previous = &kf;
   }
   BaOptions options;
   options.max_iterations = 30;
   bundle_adjust(problem, options);
   for (const BaKeyframe& k : problem.keyframes) map.keyframe(k.id).T_W_C = k.T_W_C;
-  for (const BaPoint& p : problem.points)
-    map.set_point(p.id, p.p_W, map.point(p.id)->keyframes);
+  for (const BaPoint& p : problem.points) map.set_point(p.id, p.p_W, map.point(p.id)->keyframes);
 }
 
 /// Mean position error [m] of the keyframes from `from` on.
@@ -115,7 +115,8 @@ TEST(LoopCloser, NoCandidatesBeforeTheLoopNorInTheLocalWindow) {
   const std::uint64_t cur = last_id(s);
   std::set<std::uint64_t> connected;
   for (const auto& [fid, f] : s.map.keyframes().at(cur).bearings)
-    if (const MapPoint* p = s.map.point(fid)) connected.insert(p->keyframes.begin(), p->keyframes.end());
+    if (const MapPoint* p = s.map.point(fid))
+      connected.insert(p->keyframes.begin(), p->keyframes.end());
   for (std::uint64_t c : closer.candidates(s.map, cur)) EXPECT_FALSE(connected.count(c)) << c;
 }
 
@@ -142,7 +143,8 @@ TEST(LoopCloser, MergingTheLoopAndAdjustingRemovesTheDrift) {
   // both ends of the loop.
   for (const auto& [pid, p] : s.map.points()) {
     EXPECT_GE(p.keyframes.size(), 2u);
-    for (std::uint64_t k : p.keyframes) EXPECT_TRUE(s.map.keyframes().at(k).bearings.count(pid)) << pid;
+    for (std::uint64_t k : p.keyframes)
+      EXPECT_TRUE(s.map.keyframes().at(k).bearings.count(pid)) << pid;
   }
   for (const auto& [fid, old_id] : loop->merges) {
     EXPECT_EQ(s.map.point(old_id), nullptr);
@@ -224,7 +226,8 @@ TEST(LoopCloser, AfterAClosureTheNextKeyframesWaitMinInterval) {
   const auto loop = closer.detect(s.map, cur, ransac());
   ASSERT_TRUE(loop);
   closer.merge(s.map, *loop);
-  EXPECT_FALSE(closer.detect(s.map, cur - 1, ransac()));  // 1 s later in the other order: within 5 s
+  EXPECT_FALSE(
+      closer.detect(s.map, cur - 1, ransac()));  // 1 s later in the other order: within 5 s
 }
 
 /// The keyframes [from, to) of `map` and the points they still see twice.
@@ -287,8 +290,10 @@ TEST(KeyframeDescriptors, OrbAtTheTrackedFeaturesRecognisesTheSamePatch) {
   EXPECT_FALSE(d.count(10));
   // The same texture 3 px further right: the same features match, other places do not.
   cv::Mat shifted = cv::Mat::zeros(img.size(), img.type());
-  img(cv::Rect(0, 0, img.cols - 3, img.rows)).copyTo(shifted(cv::Rect(3, 0, img.cols - 3, img.rows)));
-  const DescriptorMap e = compute_descriptors(shifted, {feature(7, 103, 100), feature(8, 203, 120)});
+  img(cv::Rect(0, 0, img.cols - 3, img.rows))
+      .copyTo(shifted(cv::Rect(3, 0, img.cols - 3, img.rows)));
+  const DescriptorMap e =
+      compute_descriptors(shifted, {feature(7, 103, 100), feature(8, 203, 120)});
   ASSERT_TRUE(e.count(7) && e.count(8));
   EXPECT_LT(hamming_distance(d.at(7), e.at(7)), 40);
   EXPECT_LT(hamming_distance(d.at(8), e.at(8)), 40);
@@ -302,7 +307,8 @@ TEST(KeyframeDescriptors, OrbAtTheTrackedFeaturesRecognisesTheSamePatch) {
 
 TEST(KeyframeDescriptors, GarbageGivesNone) {
   EXPECT_TRUE(compute_descriptors(cv::Mat(), {feature(1, 50, 50)}).empty());
-  EXPECT_TRUE(compute_descriptors(cv::Mat(100, 100, CV_32F, cv::Scalar(0.5)), {feature(1, 50, 50)}).empty());
+  EXPECT_TRUE(compute_descriptors(cv::Mat(100, 100, CV_32F, cv::Scalar(0.5)), {feature(1, 50, 50)})
+                  .empty());
   EXPECT_TRUE(compute_descriptors(noise_image(1), {feature(1, std::nan(""), 50)}).empty());
   EXPECT_TRUE(compute_descriptors(noise_image(1), {feature(1, -400, 9000)}).empty());
   EXPECT_TRUE(compute_descriptors(noise_image(1), {}).empty());

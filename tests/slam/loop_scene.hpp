@@ -95,8 +95,9 @@ inline LoopScene make_loop_scene(const LoopSceneOptions& o = {}) {
     Eigen::Vector3d p, dir;
     square_path(h, 0.5 + k, p, dir);
     scene.T_W_C_true.push_back(Pose{looking_right(dir), p});
-    const Pose D{Eigen::Quaterniond(Eigen::AngleAxisd(o.yaw_drift_rad * k, Eigen::Vector3d::UnitZ())),
-                 o.drift_m_per_keyframe * k};
+    const Pose D{
+        Eigen::Quaterniond(Eigen::AngleAxisd(o.yaw_drift_rad * k, Eigen::Vector3d::UnitZ())),
+        o.drift_m_per_keyframe * k};
     T_est.push_back(D * scene.T_W_C_true.back());
   }
   // Feature tracks: a point visible in consecutive keyframes keeps its feature id.

@@ -40,19 +40,19 @@ struct LoopCloserConfig {
   DurationNs min_age_ns = 20 * kNanosecondsPerSecond;
   /// After a closure, none for this long (the next keyframes see the merged points anyway).
   DurationNs min_interval_ns = 5 * kNanosecondsPerSecond;
-  int max_retired_maps = 8;         ///< archived maps kept (the newest)
+  int max_retired_maps = 8;  ///< archived maps kept (the newest)
   /// Position search: radius [m] plus this many sigmas of the two keyframes' priors
   /// (sqrt of the sum of the traces of their position covariances).
   double search_radius_m = 4.0;
   double search_sigmas = 3.0;
   /// Angle between the optical axes.
   double max_view_angle_rad = 30.0 * 3.14159265358979 / 180.0;
-  int max_candidates = 3;           ///< nearest first
-  int neighbour_keyframes = 2;      ///< the candidate's neighbours (each side) lend their points
-  int max_hamming = 64;             ///< of 256 bits
-  double ratio = 0.8;               ///< best / second best distance
-  int min_matches = 20;             ///< descriptor matches to run RANSAC
-  int min_inliers = 20;             ///< P3P RANSAC inliers to accept
+  int max_candidates = 3;       ///< nearest first
+  int neighbour_keyframes = 2;  ///< the candidate's neighbours (each side) lend their points
+  int max_hamming = 64;         ///< of 256 bits
+  double ratio = 0.8;           ///< best / second best distance
+  int min_matches = 20;         ///< descriptor matches to run RANSAC
+  int min_inliers = 20;         ///< P3P RANSAC inliers to accept
   double max_correction_rad = 10.0 * 3.14159265358979 / 180.0;
   /// A loop with a retired map becomes a pose prior on the new keyframe (its verified
   /// pose) with these standard deviations.
