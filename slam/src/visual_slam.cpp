@@ -9,6 +9,7 @@
 #include "geoposed/slam/bundle_adjuster.hpp"
 #include "geoposed/slam/camera_model.hpp"
 #include "geoposed/slam/geometry.hpp"
+#include "geoposed/slam/keyframe_descriptors.hpp"
 #include "geoposed/slam/keyframe_policy.hpp"
 
 namespace geoposed::slam {
@@ -44,7 +45,8 @@ VisualSlam::VisualSlam(const CameraCalibration& camera, const Eigen::Vector3d& p
       tracker_(CameraModel(camera), config_.tracker),
       T_C_B_(Pose::from_isometry(camera.T_cam_imu)),
       p_C_antenna_(T_C_B_ * p_imu_antenna),
-      focal_px_(tracker_.camera().focal_px()) {}
+      focal_px_(tracker_.camera().focal_px()),
+      loop_closer_(config_.loop) {}
 
 RansacConfig VisualSlam::ransac() const {
   RansacConfig r;
@@ -211,8 +213,11 @@ SlamFrameResult VisualSlam::process(const SlamFrame& frame) {
         .since_last_keyframe_ns = frame.t_ns - last.t_ns,
         .median_parallax_rad = median_parallax_rad(last.bearings, bearings, R_last_cur)};
     if (is_new_keyframe(candidate, config_.keyframes)) {
-      ScopedTimer ba_timer(stats_.timings.local_ba_s);
-      add_keyframe(tracked, frame, *T_W_C, result);
+      {
+        ScopedTimer ba_timer(stats_.timings.local_ba_s);
+        add_keyframe(tracked, frame, *T_W_C, result);
+      }
+      if (config_.loop.enabled) close_loop(tracked, frame, result);
     }
   }
   return result;
@@ -390,6 +395,41 @@ void VisualSlam::triangulate_new_points(std::uint64_t keyframe_id) {
   }
 }
 
+void VisualSlam::close_loop(const TrackedFrame& tracked, const SlamFrame& frame,
+                            SlamFrameResult& result) {
+  std::optional<LoopClosure> loop;
+  {
+    ScopedTimer timer(stats_.timings.loop_closure_s);
+    Keyframe& kf = map_.last_keyframe();
+    kf.descriptors = compute_descriptors(frame.image, tracked.features);
+    loop = loop_closer_.detect(map_, kf.id, ransac());
+    if (loop && !loop->retired_map) {
+      loop_closer_.merge(map_, *loop);
+    } else if (loop) {
+      // The old map is retired: the keyframe's pose in it is the constraint.
+      const LoopCloserConfig& c = config_.loop;
+      Matrix6d cov = Matrix6d::Zero();
+      cov.diagonal().head<3>().setConstant(c.retired_prior_sigma_m * c.retired_prior_sigma_m);
+      cov.diagonal().tail<3>().setConstant(c.retired_prior_sigma_rad * c.retired_prior_sigma_rad);
+      kf.loop_prior = BaPosePrior{.keyframe_id = kf.id, .T_W_C = loop->T_W_C_verified, .covariance = cov};
+      loop_closer_.closed_against_retired(*loop, kf.t_ns);
+    }
+    const LoopCloserStats& s = loop_closer_.stats();
+    stats_.loop_candidates_tried = s.candidates_tried;
+    stats_.loop_verified = s.verified;
+    stats_.loop_closures = s.closed;
+    stats_.loop_points_merged = s.points_merged;
+  }
+  if (!loop) return;
+  // The merged points tie the new keyframe to the old ones: the whole map is adjusted.
+  ScopedTimer timer(stats_.timings.global_ba_s);
+  bundle_adjust_window(0, config_.global_ba, result.keyframes);
+  ++stats_.global_bas;
+  last_keyframe_tracked_ = 0;
+  for (const auto& [fid, f] : map_.last_keyframe().bearings)
+    if (map_.point(fid)) ++last_keyframe_tracked_;
+}
+
 void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
                                       std::vector<KeyframeUpdate>& updates) {
   if (map_.empty()) return;
@@ -444,6 +484,7 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
     problem.pose_priors.push_back(
         BaPosePrior{.keyframe_id = k, .T_W_C = kf.T_W_C_prior, .covariance = kf.prior_covariance});
     if (kf.anchor) problem.gnss_anchors.push_back(*kf.anchor);
+    if (kf.loop_prior) problem.pose_priors.push_back(*kf.loop_prior);
     if (previous) {
       const Keyframe& a = kfs.at(*previous);
       const double dt = to_seconds(kf.t_ns - a.t_ns);
@@ -498,6 +539,7 @@ void VisualSlam::reset_map(std::vector<KeyframeUpdate>& updates) {
       retired_keyframes_.push_back(
           KeyframeUpdate{.keyframe_id = id, .revision = kf.revision, .t_ns = kf.t_ns, .T_W_C = kf.T_W_C});
     for (const auto& [id, p] : map_.points()) retired_points_.push_back(p.p_W);
+    loop_closer_.archive(map_);
     ++stats_.map_resets;
   }
   map_.clear();
