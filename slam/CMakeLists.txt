@@ -15,6 +15,9 @@ add_library(geoposed_slam STATIC
   src/visual_slam.cpp
   src/slam_map.cpp
   src/keyframe_policy.cpp
+  # slam-visiononly: the start without priors (no GNSS)
+  src/vision_only_init.cpp
+  src/imu_attitude.cpp
 )
 add_library(geoposed::slam ALIAS geoposed_slam)
 target_include_directories(geoposed_slam PUBLIC include)

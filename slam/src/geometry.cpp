@@ -14,6 +14,7 @@
 #include <opengv/sac/Ransac.hpp>
 #include <opengv/sac_problems/absolute_pose/AbsolutePoseSacProblem.hpp>
 #include <opengv/sac_problems/relative_pose/CentralRelativePoseSacProblem.hpp>
+#include <opengv/sac_problems/relative_pose/RotationOnlySacProblem.hpp>
 #include <opengv/sac_problems/relative_pose/TranslationOnlySacProblem.hpp>
 #include <opengv/triangulation/methods.hpp>
 #include <random>
@@ -29,12 +30,14 @@ using opengv::transformation_t;
 using opengv::translation_t;
 using RelativeProblem = opengv::sac_problems::relative_pose::CentralRelativePoseSacProblem;
 using TranslationProblem = opengv::sac_problems::relative_pose::TranslationOnlySacProblem;
+using RotationProblem = opengv::sac_problems::relative_pose::RotationOnlySacProblem;
 using AbsoluteProblem = opengv::sac_problems::absolute_pose::AbsolutePoseSacProblem;
 
 // Nister's 5-point solver has up to 10 solutions: one more correspondence picks one.
 constexpr int kRelativeMinimal = 6;
 constexpr int kRelativeSample = 8;      // OpenGV draws 5 + 3 to pick among the solutions
 constexpr int kTranslationMinimal = 2;  // 2-point, known rotation
+constexpr int kRotationMinimal = 3;     // Arun
 constexpr int kAbsoluteMinimal = 4;     // P3P + 1 to pick among its solutions
 
 // OpenGV's SampleConsensusProblem seeds its std::mt19937 either from the clock
@@ -662,6 +665,67 @@ std::optional<Eigen::Vector3d> triangulate(const std::vector<View>& views,
   const TriangulationResult result = triangulate_checked(views, config);
   if (result.status != TriangulationStatus::kOk) return std::nullopt;
   return result.p_W;
+}
+
+RotationResult rotation_ransac(const Bearings& f1_in, const Bearings& f2_in,
+                               const RansacConfig& config) {
+  RotationResult result;
+  result.error =
+      check_sizes(f1_in.size(), f2_in.size(), "f1", "f2", kRotationMinimal, "rotation_ransac");
+  if (!result.error.empty()) return result;
+  bearingVectors_t f1, f2;
+  result.error = to_bearings(f1_in, "f1", f1);
+  if (result.error.empty()) result.error = to_bearings(f2_in, "f2", f2);
+  if (!result.error.empty()) return result;
+
+  opengv::relative_pose::CentralRelativeAdapter adapter(f1, f2);
+  auto problem = std::make_shared<RotationProblem>(adapter, /*randomSeed=*/false);
+  seed_problem(*problem, config.seed);
+  // One view's angle: the score is 1 - f1 . (R f2).
+  const double threshold = absolute_score_threshold(config.threshold_rad);
+  opengv::sac::Ransac<RotationProblem> ransac(config.max_iterations, threshold,
+                                              config.probability);
+  ransac.sac_model_ = problem;
+  if (!ransac.computeModel() || !ransac.model_coefficients_.allFinite()) {
+    result.error = "RANSAC found no rotation";
+    return result;
+  }
+  rotation_t R = ransac.model_coefficients_;
+  std::vector<int> inliers;
+  problem->selectWithinDistance(R, threshold, inliers);
+  std::sort(inliers.begin(), inliers.end());
+  for (int pass = 0; pass < 2 && static_cast<int>(inliers.size()) >= kRotationMinimal; ++pass) {
+    const rotation_t refined = opengv::relative_pose::rotationOnly(adapter, inliers);
+    if (!refined.allFinite()) break;
+    std::vector<int> refined_inliers;
+    problem->selectWithinDistance(refined, threshold, refined_inliers);
+    std::sort(refined_inliers.begin(), refined_inliers.end());
+    if (refined_inliers.size() < inliers.size()) break;
+    const bool changed = refined_inliers != inliers;
+    R = refined;
+    inliers = std::move(refined_inliers);
+    if (!changed) break;
+  }
+  result.inliers = inliers;
+  if (static_cast<int>(inliers.size()) < kRotationMinimal) {
+    result.error = "only " + std::to_string(inliers.size()) + " inliers (need " +
+                   std::to_string(kRotationMinimal) + ")";
+    return result;
+  }
+  if (!bearings_spread(f1, inliers, 2, config.threshold_rad)) {
+    result.error = "degenerate scene: the inlier bearings all have one direction";
+    return result;
+  }
+  // Arun's fit is an orthogonal Procrustes solution: re-orthonormalise against drift.
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d Rn = svd.matrixU() * svd.matrixV().transpose();
+  if (Rn.determinant() < 0) {
+    result.error = "rotation fit is a reflection";
+    return result;
+  }
+  result.R_1_2 = Rn;
+  result.ok = true;
+  return result;
 }
 
 }  // namespace geoposed::slam

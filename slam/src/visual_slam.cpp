@@ -44,7 +44,12 @@ VisualSlam::VisualSlam(const CameraCalibration& camera, const Eigen::Vector3d& p
       tracker_(CameraModel(camera), config_.tracker),
       T_C_B_(Pose::from_isometry(camera.T_cam_imu)),
       p_C_antenna_(T_C_B_ * p_imu_antenna),
-      focal_px_(tracker_.camera().focal_px()) {}
+      focal_px_(tracker_.camera().focal_px()) {
+  VisionOnlyInitConfig vo = config_.vision_only;
+  vo.ransac = ransac();
+  vo.triangulation = config_.triangulation;
+  vision_only_init_ = VisionOnlyInitialiser(vo);
+}
 
 RansacConfig VisualSlam::ransac() const {
   RansacConfig r;
@@ -131,7 +136,16 @@ SlamFrameResult VisualSlam::process(const SlamFrame& frame) {
   if (frame.prior) prior_pose = pose_of(*frame.prior);
   if (prior_pose && last_prior_T_W_C_)
     R_prev_cur = (last_prior_T_W_C_->q.conjugate() * prior_pose->q).toRotationMatrix();
+  else if (!prior_pose && frame.q_G_C && last_q_G_C_)
+    R_prev_cur = (last_q_G_C_->conjugate() * *frame.q_G_C).normalized().toRotationMatrix();
   last_prior_T_W_C_ = prior_pose;
+  last_q_G_C_ = frame.q_G_C;
+
+  // Priors arrived (the filter initialised): a vision-only map is not in W; it is
+  // retired and a geo-registered map starts from the priors (no Sim(3) registration).
+  if (frame.prior && (map_vision_only_ || vision_only_init_.has_reference())) {
+    reset_map(result.keyframes);
+  }
 
   TrackedFrame tracked;
   {
@@ -162,7 +176,10 @@ SlamFrameResult VisualSlam::process(const SlamFrame& frame) {
   if (map_.empty()) {
     state_ = TrackingState::kNotInitialised;
     result.state = state_;
-    if (!frame.prior) return result;
+    if (!frame.prior) {
+      if (config_.vision_only_start) vision_only_step(tracked, frame, result);
+      return result;
+    }
     if (!init_keyframe_ || frame.t_ns - init_keyframe_->t_ns > config_.init_max_span_ns) {
       start_initialisation(tracked, frame);
       return result;
@@ -191,17 +208,11 @@ SlamFrameResult VisualSlam::process(const SlamFrame& frame) {
   state_ = TrackingState::kTracking;
   result.state = state_;
   ++stats_.frames_tracked;
-  PoseEstimate camera;
-  camera.t_ns = frame.t_ns;
-  camera.frame = PoseFrame::kCamera;
-  camera.source = PoseSource::kSlam;
-  camera.p_WX = T_W_C->p;
-  camera.q_WX = T_W_C->q;
-  if (frame.prior) camera.v_WX = frame.prior->v_WX;
-  camera.initialised = true;
-  result.camera = camera;
+  if (map_vision_only_) ++stats_.frames_vision_only;
+  result.vision_only = map_vision_only_;
+  result.camera = camera_estimate(frame, *T_W_C);
 
-  if (frame.prior) {
+  if (frame.prior || map_vision_only_) {
     const Keyframe& last = map_.last_keyframe();
     const auto bearings = bearings_of(tracked);
     const Eigen::Matrix3d R_last_cur = (last.T_W_C.q.conjugate() * T_W_C->q).toRotationMatrix();
@@ -216,6 +227,76 @@ SlamFrameResult VisualSlam::process(const SlamFrame& frame) {
     }
   }
   return result;
+}
+
+PoseEstimate VisualSlam::camera_estimate(const SlamFrame& frame, const Pose& T_W_C) const {
+  PoseEstimate camera;
+  camera.t_ns = frame.t_ns;
+  camera.frame = PoseFrame::kCamera;
+  camera.source = PoseSource::kSlam;
+  camera.p_WX = T_W_C.p;
+  camera.q_WX = T_W_C.q;
+  if (frame.prior) camera.v_WX = frame.prior->v_WX;
+  camera.initialised = true;
+  return camera;
+}
+
+void VisualSlam::vision_only_step(const TrackedFrame& tracked, const SlamFrame& frame,
+                                  SlamFrameResult& result) {
+  std::optional<Eigen::Quaterniond> q_W_C;
+  if (frame.q_G_C) q_W_C = *frame.q_G_C;
+  const VisionOnlyStep step = vision_only_init_.process(frame.t_ns, bearings_of(tracked), q_W_C);
+  if (step.map) {
+    install_vision_only_map(*step.map, result);
+    if (state_ != TrackingState::kTracking) return;
+  } else if (!step.T_W_C) {
+    return;
+  } else {
+    ++stats_.frames_rotation_only;
+  }
+  ++stats_.frames_tracked;
+  ++stats_.frames_vision_only;
+  result.vision_only = true;
+  result.state = state_;
+  result.camera = camera_estimate(frame, *step.T_W_C);
+}
+
+void VisualSlam::install_vision_only_map(const VisionOnlyMap& m, SlamFrameResult& result) {
+  const auto keyframe = [&](TimestampNs t, const Pose& T_W_C,
+                            const std::map<std::uint64_t, Eigen::Vector3d>& bearings) {
+    Keyframe kf;
+    kf.id = next_keyframe_id_++;
+    kf.t_ns = t;
+    kf.T_W_C = T_W_C;
+    kf.T_W_C_prior = T_W_C;
+    kf.bearings = bearings;
+    kf.has_prior = false;
+    kf.gauge_fixed = true;
+    return kf;
+  };
+  Keyframe first = keyframe(m.t0_ns, m.T_W_C0, m.bearings0);
+  Keyframe second = keyframe(m.t1_ns, m.T_W_C1, m.bearings1);
+  const std::uint64_t id0 = first.id, id1 = second.id;
+  map_.add_keyframe(std::move(first));
+  map_.add_keyframe(std::move(second));
+  for (const auto& [id, p] : m.points) map_.set_point(id, p, {id0, id1});
+  map_vision_only_ = true;
+  stats_.keyframes += 2;
+  ++stats_.maps;
+  ++stats_.vision_only_maps;
+  {
+    ScopedTimer timer(stats_.timings.local_ba_s);
+    bundle_adjust_window(0, config_.local_ba, result.keyframes);
+    ++stats_.local_bas;
+  }
+  if (map_.points().size() < static_cast<std::size_t>(config_.min_tracking_inliers)) {
+    reset_map(result.keyframes);
+    return;
+  }
+  last_keyframe_tracked_ = static_cast<int>(map_.points().size());
+  state_ = TrackingState::kTracking;
+  lost_in_row_ = 0;
+  result.keyframe = true;
 }
 
 void VisualSlam::start_initialisation(const TrackedFrame& tracked, const SlamFrame& frame) {
@@ -345,8 +426,13 @@ void VisualSlam::add_keyframe(const TrackedFrame& tracked, const SlamFrame& fram
   kf.id = next_keyframe_id_++;
   kf.t_ns = frame.t_ns;
   kf.T_W_C = T_W_C;
-  kf.T_W_C_prior = pose_of(*frame.prior);
-  kf.prior_covariance = prior_covariance(*frame.prior);
+  if (frame.prior) {
+    kf.T_W_C_prior = pose_of(*frame.prior);
+    kf.prior_covariance = prior_covariance(*frame.prior);
+  } else {
+    kf.T_W_C_prior = T_W_C;
+    kf.has_prior = false;
+  }
   kf.bearings = bearings_of(tracked);
   const std::uint64_t id = kf.id;
   map_.add_keyframe(std::move(kf));
@@ -395,21 +481,25 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
   if (map_.empty()) return;
   attach_gnss_anchors();
   const auto& kfs = map_.keyframes();
-  std::set<std::uint64_t> free_ids;
+  std::set<std::uint64_t> window_ids, free_ids;
   {
     auto it = kfs.end();
     for (int i = 0; (window <= 0 || i < window) && it != kfs.begin(); ++i) {
       --it;
-      free_ids.insert(it->first);
+      window_ids.insert(it->first);
+      if (!it->second.gauge_fixed) free_ids.insert(it->first);
     }
   }
-  const std::uint64_t first_free = *free_ids.begin();
+  const std::uint64_t first_free = *window_ids.begin();
   BaProblem problem;
   std::set<std::uint64_t> fixed_ids;
+  // The gauge of a vision-only map: its first keyframes are always held.
+  for (std::uint64_t k : window_ids)
+    if (!free_ids.count(k)) fixed_ids.insert(k);
   std::vector<std::uint64_t> point_ids;
   for (const auto& [pid, p] : map_.points()) {
     const bool seen = std::any_of(p.keyframes.begin(), p.keyframes.end(),
-                                  [&](std::uint64_t k) { return free_ids.count(k) > 0; });
+                                  [&](std::uint64_t k) { return window_ids.count(k) > 0; });
     if (!seen) continue;
     point_ids.push_back(pid);
     for (std::uint64_t k : p.keyframes)
@@ -441,10 +531,11 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
   std::optional<std::uint64_t> previous = before;
   for (std::uint64_t k : free_ids) {
     const Keyframe& kf = kfs.at(k);
-    problem.pose_priors.push_back(
-        BaPosePrior{.keyframe_id = k, .T_W_C = kf.T_W_C_prior, .covariance = kf.prior_covariance});
+    if (kf.has_prior)
+      problem.pose_priors.push_back(BaPosePrior{
+          .keyframe_id = k, .T_W_C = kf.T_W_C_prior, .covariance = kf.prior_covariance});
     if (kf.anchor) problem.gnss_anchors.push_back(*kf.anchor);
-    if (previous) {
+    if (previous && kf.has_prior && kfs.at(*previous).has_prior) {
       const Keyframe& a = kfs.at(*previous);
       const double dt = to_seconds(kf.t_ns - a.t_ns);
       const double sp = config_.relative_sigma_m_floor + config_.relative_sigma_m_per_s * dt;
@@ -478,8 +569,9 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
   }
   stats_.points_culled += before_cull - map_.points().size();
 
-  for (std::uint64_t k : free_ids) {
+  for (std::uint64_t k : window_ids) {
     Keyframe& kf = map_.keyframe(k);
+    if (kf.gauge_fixed && kf.published) continue;  // held: published once, never moved
     kf.revision = kf.published ? kf.revision + 1 : 0;
     kf.published = true;
     updates.push_back(
@@ -502,6 +594,8 @@ void VisualSlam::reset_map(std::vector<KeyframeUpdate>& updates) {
   }
   map_.clear();
   init_keyframe_.reset();
+  vision_only_init_.reset();
+  map_vision_only_ = false;
   lost_in_row_ = 0;
   state_ = TrackingState::kNotInitialised;
 }

@@ -90,8 +90,10 @@ void FusionStage::process(const Sample& sample) {
     for (const GnssFix& fix : fixes_) on_fix(fix);
     if (!estimator_) {
       ++stats_.imu_before_origin;
+      sink_.on_unposed_imu(*imu);
       return;
     }
+    if (!estimator_->initialised()) sink_.on_unposed_imu(*imu);
     estimator_->add_imu(*imu);
     // (a sample the estimator rejected leaves its state at an older time: no pose)
     if (estimator_->initialised() && estimator_->state().x.t_ns == imu->t_ns &&
@@ -113,9 +115,12 @@ void FusionStage::process(const Sample& sample) {
     nmea_.add_pps(*pps);
   } else if (const auto* frame = std::get_if<CameraFrame>(&sample)) {
     ++stats_.frames;
-    if (!estimator_ || !estimator_->initialised()) return;
     // The frame was exposed at t_cam on the camera's clock, t_imu = t_cam + timeshift.
     const TimestampNs t_imu = frame->t_ns + timeshift_cam_imu_ns_;
+    if (!estimator_ || !estimator_->initialised()) {
+      sink_.on_unposed_frame(*frame, t_imu);
+      return;
+    }
     const auto state = estimator_->state_at(t_imu);
     if (!state) return;
     const PoseEstimate body = fusion::Estimator::to_pose_estimate(*state, true);

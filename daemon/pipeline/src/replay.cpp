@@ -106,6 +106,13 @@ class SlamFeed : public PoseSink {
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W) override {
     if (p_W) deliver_(SlamGnssInput{fix.t_ns, *p_W, fix.cov_enu});
   }
+  void on_unposed_frame(const CameraFrame& frame, TimestampNs t_imu) override {
+    PoseEstimate none;  // initialised = false: no filter pose
+    none.t_ns = t_imu;
+    none.frame = PoseFrame::kCamera;
+    deliver_(SlamFrameInput{frame, none});
+  }
+  void on_unposed_imu(const ImuSample& imu) override { deliver_(imu); }
 
  private:
   std::function<void(SlamInput)> deliver_;
@@ -362,6 +369,16 @@ ReplayResult run_replay(const ReplayOptions& options) {
                  {"map_resets", s.map_resets},
                  {"gate_rejections", s.gate_rejections},
                  {"gnss_fixes", s.gnss_fixes},
+                 {"frames_without_prior", s.frames_without_prior},
+                 {"vision_only",
+                  {{"maps", s.vision_only_maps},
+                   {"frames", s.frames_vision_only},
+                   {"frames_rotation_only", s.frames_rotation_only},
+                   {"note", s.frames_vision_only > 0
+                                ? "SLAM poses without the filter's priors: W is the first "
+                                  "frame's camera centre, gravity-aligned from the IMU, "
+                                  "arbitrary scale; not metric, not geo-registered"
+                                : ""}}},
                  {"images_skipped", skipped_images},
                  {"loop_closures", 0},
                  {"timings_s",

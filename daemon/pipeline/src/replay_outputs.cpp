@@ -77,6 +77,7 @@ void ReplayOutputs::on_camera_pose(const CameraFrame& frame, const PoseEstimate&
 void ReplayOutputs::on_slam_frame(const CameraFrame& frame, const PoseEstimate& filter_camera,
                                   const std::optional<PoseEstimate>& slam_camera) {
   (void)frame;
+  if (!slam_camera && !filter_camera.initialised) return;  // no pose at all for this frame
   const PoseEstimate& c = slam_camera ? *slam_camera : filter_camera;
   camera_.push(c.t_ns, Pose{c.q_WX, c.p_WX});
   ++camera_rows_;

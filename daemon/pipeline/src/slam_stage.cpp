@@ -8,6 +8,7 @@
 
 #include "geoposed/core/error.hpp"
 #include "geoposed/images/session_images.hpp"
+#include "geoposed/slam/imu_attitude.hpp"
 #include "geoposed/slam/visual_slam.hpp"
 
 namespace geoposed::pipeline {
@@ -32,13 +33,16 @@ struct SlamStage::Impl {
       : camera(usable_camera(calibration)),
         slam(camera, calibration.gnss0 ? calibration.gnss0->p_imu_antenna : Eigen::Vector3d::Zero()),
         sink(s),
-        warn(std::move(w)) {}
+        warn(std::move(w)),
+        q_B_C(Eigen::Quaterniond(camera.T_cam_imu.rotation()).conjugate().normalized()) {}
 
   CameraCalibration camera;
   slam::VisualSlam slam;
+  slam::ImuAttitude attitude;  ///< the IMU's own attitude, for frames without a filter pose
   SlamSink& sink;
   std::function<void(const std::string&)> warn;
   SlamStageStats stats;
+  Eigen::Quaterniond q_B_C;
 
   void skip(const CameraFrame& frame, const std::string& reason, const std::string& detail) {
     const std::uint64_t n = ++stats.images_skipped[reason];
@@ -92,7 +96,12 @@ struct SlamStage::Impl {
     f.t_ns = in.camera.t_ns;
     f.sequence = in.frame.sequence;
     f.image = load(in.frame);
-    f.prior = in.camera;
+    if (in.camera.initialised) {
+      f.prior = in.camera;
+    } else {
+      ++stats.frames_without_prior;
+      if (const auto q_G_B = attitude.attitude_at(f.t_ns)) f.q_G_C = (*q_G_B * q_B_C).normalized();
+    }
     const slam::SlamFrameResult r = slam.process(f);
     if (r.camera)
       ++stats.frames_tracked;
@@ -123,6 +132,8 @@ SlamStage::~SlamStage() = default;
 void SlamStage::process(const SlamInput& input) {
   if (const auto* f = std::get_if<SlamFrameInput>(&input))
     impl_->on_frame(*f);
+  else if (const auto* imu = std::get_if<SlamImuInput>(&input))
+    impl_->attitude.add(*imu);
   else
     impl_->on_gnss(std::get<SlamGnssInput>(input));
 }
@@ -139,6 +150,9 @@ SlamStageStats SlamStage::stats() const {
   s.recoveries = v.recoveries;
   s.map_resets = v.map_resets;
   s.gate_rejections = v.gate_rejections;
+  s.frames_vision_only = v.frames_vision_only;
+  s.frames_rotation_only = v.frames_rotation_only;
+  s.vision_only_maps = v.vision_only_maps;
   s.timings.front_end_s = v.timings.front_end_s;
   s.timings.tracking_s = v.timings.tracking_s;
   s.timings.local_ba_s = v.timings.local_ba_s;

@@ -118,4 +118,44 @@ Alignment align(const std::vector<Eigen::Vector3d>& p_est,
   return Alignment{};
 }
 
+void refit_rotation_from_orientations(Alignment& a, const std::vector<Eigen::Vector3d>& p_est,
+                                      const std::vector<Eigen::Vector3d>& p_true,
+                                      const std::vector<Eigen::Quaterniond>& q_est,
+                                      const std::vector<Eigen::Quaterniond>& q_true) {
+  if (!a.degenerate || a.method == AlignmentMethod::kNone) return;
+  const std::size_t n = p_est.size();
+  if (n == 0 || p_true.size() != n || q_est.size() != n || q_true.size() != n) return;
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < n; ++i)
+    M += q_true[i].normalized().toRotationMatrix() *
+         q_est[i].normalized().toRotationMatrix().transpose();
+  Eigen::Matrix3d R;
+  if (a.method == AlignmentMethod::kPosYaw) {
+    // argmax trace(Rz(y)^T M): tan y = (M10 - M01) / (M00 + M11).
+    const double yaw = std::atan2(M(1, 0) - M(0, 1), M(0, 0) + M(1, 1));
+    R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  } else {
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+    if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;
+    R = svd.matrixU() * D * svd.matrixV().transpose();
+  }
+  const Eigen::Matrix3Xd E = to_matrix(p_est);
+  const Eigen::Matrix3Xd T = to_matrix(p_true);
+  const Eigen::Vector3d me = E.rowwise().mean();
+  const Eigen::Vector3d mt = T.rowwise().mean();
+  const Eigen::Matrix3Xd Ec = E.colwise() - me;
+  const Eigen::Matrix3Xd Tc = T.colwise() - mt;
+  double scale = 1.0;
+  if (a.method == AlignmentMethod::kSim3) {
+    const double spread = Ec.squaredNorm();
+    const double dot = (Tc.cwiseProduct(R * Ec)).sum();
+    if (spread > 0 && dot > 0 && std::isfinite(dot / spread)) scale = dot / spread;
+  }
+  a.R = R;
+  a.scale = scale;
+  a.t = mt - scale * (R * me);
+  a.rotation_from_orientations = true;
+}
+
 }  // namespace geoposed::bench

@@ -189,6 +189,20 @@ RunReport evaluate_run(const fs::path& session_dir, const fs::path& result_dir,
     t.gap = a.gap;
     try {
       t.alignment = align(positions(a.pairs, true), positions(a.pairs, false), options.alignment);
+      if (t.oriented && t.alignment.degenerate) {
+        std::vector<Eigen::Quaterniond> q_est, q_true;
+        for (const AssociatedPair& p : a.pairs) {
+          q_est.push_back(p.T_W_X_est.q);
+          q_true.push_back(p.T_W_X_true.q);
+        }
+        refit_rotation_from_orientations(t.alignment, positions(a.pairs, true),
+                                         positions(a.pairs, false), q_est, q_true);
+        if (t.alignment.rotation_from_orientations)
+          report.notes.push_back(fmt::format(
+              "{}: the positions do not determine the {} rotation (degenerate): it is fitted "
+              "to the orientations, so the rotation errors show their spread, not an offset",
+              spec.name, to_string(options.alignment)));
+      }
       t.ate = compute_ate(a.pairs, t.alignment, t.oriented, T_B_X.inverse());
       t.rpe = compute_rpe(a.pairs, t.alignment, t.oriented, options.rpe_distances_m);
     } catch (const std::invalid_argument& e) {

@@ -34,7 +34,8 @@ ordered_json alignment_json(const Alignment& a) {
           {"rotation_angle_deg", a.angle_rad() * 180.0 / std::numbers::pi},
           {"yaw_deg", a.yaw_rad() * 180.0 / std::numbers::pi},
           {"scale", a.scale},
-          {"degenerate", a.degenerate}};
+          {"degenerate", a.degenerate},
+          {"rotation_from_orientations", a.rotation_from_orientations}};
 }
 
 ordered_json nees_stats_json(const NeesStats& s) {
@@ -251,7 +252,9 @@ std::string format_table(const RunReport& r) {
           t.name, t.alignment.t.x(), t.alignment.t.y(), t.alignment.t.z(),
           t.alignment.yaw_rad() * 180 / std::numbers::pi,
           t.alignment.angle_rad() * 180 / std::numbers::pi, t.alignment.scale,
-          t.alignment.degenerate ? " (degenerate)" : "");
+          t.alignment.rotation_from_orientations ? " (degenerate: rotation from orientations)"
+          : t.alignment.degenerate               ? " (degenerate)"
+                                                 : "");
     if (t.outside_span + t.gap > 0)
       s += fmt::format("{}: {} rows not associated ({} outside the truth span, {} in truth gaps)\n",
                        t.name, t.outside_span + t.gap, t.outside_span, t.gap);

@@ -59,6 +59,21 @@ RelativePoseResult translation_ransac(const Bearings& f1, const Bearings& f2,
                                       const Eigen::Matrix3d& R_1_2,
                                       const RansacConfig& config = {});
 
+/// A rotation between two views with no (or unobservable) translation: f1 = R_1_2 f2.
+struct RotationResult {
+  bool ok = false;
+  Eigen::Matrix3d R_1_2 = Eigen::Matrix3d::Identity();
+  std::vector<int> inliers;  ///< ascending
+  std::string error;         ///< why ok is false (empty when ok)
+};
+
+/// Rotation only (a camera turning about its centre, or scene points far away): OpenGV's
+/// RotationOnlySacProblem (Arun on 3 correspondences) in RANSAC, refit on the inliers
+/// and re-selected. The threshold is the angle between f1 and R_1_2 f2. Needs >= 3
+/// correspondences; ok = false with fewer than 3 inliers or inliers all one direction.
+RotationResult rotation_ransac(const Bearings& f1, const Bearings& f2,
+                               const RansacConfig& config = {});
+
 /// An absolute camera pose T_W_C from bearings in C and the points they see, in W.
 struct AbsolutePoseResult {
   bool ok = false;

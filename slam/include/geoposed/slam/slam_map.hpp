@@ -30,6 +30,12 @@ struct Keyframe {
   std::optional<BaGnssAnchor> anchor;  ///< a GNSS fix at (about) t_ns, once it arrived
   std::uint32_t revision = 0;
   bool published = false;  ///< a KeyframeUpdate was given (the next one is revision + 1)
+  /// False in a vision-only map (no filter pose): T_W_C_prior is then the keyframe's own
+  /// first estimate and bundle adjustment gives it no pose or relative-pose prior.
+  bool has_prior = true;
+  /// Held fixed by every bundle adjustment: the gauge of a vision-only map (its first two
+  /// keyframes: placement, rotation and scale).
+  bool gauge_fixed = false;
 };
 
 struct MapPoint {

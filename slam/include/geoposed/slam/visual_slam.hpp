@@ -30,6 +30,7 @@
 #include "geoposed/core/time.hpp"
 #include "geoposed/slam/feature_tracker.hpp"
 #include "geoposed/slam/slam_map.hpp"
+#include "geoposed/slam/vision_only_init.hpp"
 #include "geoposed/slam/visual_slam_config.hpp"
 
 namespace geoposed::slam {
@@ -43,6 +44,10 @@ struct SlamFrame {
   /// The filter's camera pose T_W_C at t_ns with covariance (PoseFrame::kCamera), when the
   /// filter is initialised.
   std::optional<PoseEstimate> prior;
+  /// Without a prior: the camera's attitude in a gravity-aligned frame (z up, yaw
+  /// arbitrary) from the IMU alone (ImuAttitude), when there is one. Orients a
+  /// vision-only map's W and seeds KLT with the frame-to-frame rotation.
+  std::optional<Eigen::Quaterniond> q_G_C;
 };
 
 enum class TrackingState { kNotInitialised, kTracking, kLost };
@@ -61,6 +66,9 @@ struct SlamFrameResult {
   /// The refined camera pose (PoseSource::kSlam) when tracking; nullopt otherwise.
   std::optional<PoseEstimate> camera;
   bool keyframe = false;                 ///< this frame became a keyframe
+  /// `camera` is in a vision-only map's frame (arbitrary scale and placement, z up when
+  /// the IMU gave gravity): not metric, not geo-registered.
+  bool vision_only = false;
   std::vector<KeyframeUpdate> keyframes; ///< keyframes refined while processing this frame
 };
 
@@ -95,6 +103,9 @@ struct SlamStats {
   std::uint64_t points_culled = 0;
   std::uint64_t local_bas = 0;
   std::uint64_t global_bas = 0;
+  std::uint64_t vision_only_maps = 0;       ///< maps started without priors (arbitrary scale)
+  std::uint64_t frames_vision_only = 0;     ///< tracked frames whose pose is vision-only
+  std::uint64_t frames_rotation_only = 0;   ///< of those, before a map: rotation, centre held
   SlamTimings timings;
 };
 
@@ -124,6 +135,11 @@ class VisualSlam {
 
  private:
   void reset_map(std::vector<KeyframeUpdate>& updates);
+  /// A frame without a prior and without a map: the vision-only start.
+  void vision_only_step(const TrackedFrame& tracked, const SlamFrame& frame,
+                        SlamFrameResult& result);
+  void install_vision_only_map(const VisionOnlyMap& map, SlamFrameResult& result);
+  PoseEstimate camera_estimate(const SlamFrame& frame, const Pose& T_W_C) const;
   void start_initialisation(const TrackedFrame& tracked, const SlamFrame& frame);
   bool try_initialise(const TrackedFrame& tracked, const SlamFrame& frame,
                       SlamFrameResult& result);
@@ -151,6 +167,9 @@ class VisualSlam {
   TrackingState state_ = TrackingState::kNotInitialised;
   SlamMap map_;
   std::optional<Keyframe> init_keyframe_;  ///< the first keyframe while initialising
+  VisionOnlyInitialiser vision_only_init_;
+  bool map_vision_only_ = false;           ///< the current map was started without priors
+  std::optional<Eigen::Quaterniond> last_q_G_C_;  ///< previous frame's IMU attitude
   std::uint64_t next_keyframe_id_ = 0;
   int lost_in_row_ = 0;
   bool was_lost_ = false;

@@ -10,6 +10,7 @@
 #include "geoposed/slam/feature_tracker.hpp"
 #include "geoposed/slam/geometry.hpp"
 #include "geoposed/slam/keyframe_policy.hpp"
+#include "geoposed/slam/vision_only_init.hpp"
 
 namespace geoposed::slam {
 
@@ -32,6 +33,12 @@ struct VisualSlamConfig {
   int init_min_features = 40;   ///< features common to both keyframes
   int init_min_points = 30;     ///< triangulated points for a map
   DurationNs init_max_span_ns = 3 * kNanosecondsPerSecond;  ///< older first keyframe: restart
+
+  /// Without priors (no filter pose: a session without GNSS), start a vision-only map
+  /// (VisionOnlyInitialiser: arbitrary scale, W from the first frame, gravity from the
+  /// IMU attitude when given). Off: frames without a prior are not processed.
+  bool vision_only_start = true;
+  VisionOnlyInitConfig vision_only;
 
   // Tracking.
   int min_tracking_inliers = 15;  ///< fewer: the frame is lost

@@ -20,6 +20,12 @@ class FanoutSink : public PoseSink {
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p) override {
     for (PoseSink* s : sinks_) s->on_gnss_fix(fix, p);
   }
+  void on_unposed_frame(const CameraFrame& f, TimestampNs t_imu) override {
+    for (PoseSink* s : sinks_) s->on_unposed_frame(f, t_imu);
+  }
+  void on_unposed_imu(const ImuSample& imu) override {
+    for (PoseSink* s : sinks_) s->on_unposed_imu(imu);
+  }
 
  private:
   std::vector<PoseSink*> sinks_;

@@ -40,6 +40,14 @@ class PoseSink {
   /// A completed GNSS fix; `p_W_antenna` is set when it has a position.
   virtual void on_gnss_fix(const GnssFix& fix,
                            const std::optional<Eigen::Vector3d>& p_W_antenna) = 0;
+  /// While the filter has no pose (not initialised: e.g. no GNSS yet), each camera frame
+  /// (exposed at t_imu on the session clock) and each IMU sample, for SLAM's vision-only
+  /// start. Nothing once the filter is initialised.
+  virtual void on_unposed_frame(const CameraFrame& frame, TimestampNs t_imu) {
+    (void)frame;
+    (void)t_imu;
+  }
+  virtual void on_unposed_imu(const ImuSample& imu) { (void)imu; }
 };
 
 /// Where the world frame's origin came from.

@@ -29,6 +29,8 @@
 namespace geoposed::pipeline {
 
 /// A camera frame and the filter's camera pose at its exposure (PoseSink::on_camera_pose).
+/// Without a filter pose (PoseSink::on_unposed_frame) `camera` has only t_ns (the
+/// exposure on the session clock) and initialised = false: SLAM then runs vision-only.
 struct SlamFrameInput {
   CameraFrame frame;
   PoseEstimate camera;
@@ -39,14 +41,19 @@ struct SlamGnssInput {
   Eigen::Vector3d p_W_antenna = Eigen::Vector3d::Zero();
   std::optional<Eigen::Matrix3d> cov_W;
 };
-using SlamInput = std::variant<SlamFrameInput, SlamGnssInput>;
+/// An IMU sample while the filter has no pose (PoseSink::on_unposed_imu): SLAM's own
+/// attitude for a vision-only start (gravity, frame-to-frame rotation).
+using SlamImuInput = ImuSample;
+using SlamInput = std::variant<SlamFrameInput, SlamGnssInput, SlamImuInput>;
 
 /// Receives SlamStage's outputs, in order, on the thread that runs the stage.
 class SlamSink {
  public:
   virtual ~SlamSink() = default;
   /// Every frame given to the stage: the filter's camera pose and, when SLAM tracked
-  /// the frame, its own (PoseSource::kSlam).
+  /// the frame, its own (PoseSource::kSlam). `filter_camera.initialised` is false when
+  /// the filter had no pose for the frame; SLAM's pose is then vision-only (its own
+  /// frame and scale, not geo-registered: SlamStageStats::frames_vision_only).
   virtual void on_slam_frame(const CameraFrame& frame, const PoseEstimate& filter_camera,
                              const std::optional<PoseEstimate>& slam_camera) = 0;
   /// A keyframe pose T_W_C (PoseSource::kKeyframe, PoseFrame::kCamera) with its id and a
@@ -75,6 +82,10 @@ struct SlamStageStats {
   std::uint64_t map_resets = 0;
   std::uint64_t gate_rejections = 0;
   std::uint64_t gnss_fixes = 0;
+  std::uint64_t frames_without_prior = 0;  ///< frames the filter had no pose for
+  std::uint64_t frames_vision_only = 0;    ///< SLAM poses in a vision-only map's frame
+  std::uint64_t frames_rotation_only = 0;  ///< of those, before a map (centre held)
+  std::uint64_t vision_only_maps = 0;
   std::map<std::string, std::uint64_t> images_skipped;  ///< missing, unreadable, wrong_size
   SlamStageTimings timings;
 };

@@ -35,6 +35,9 @@ struct Alignment {
   /// for se3/sim3, no horizontal extent for posyaw): the fitted rotation is then one of
   /// many equally good ones.
   bool degenerate = false;
+  /// The rotation was fitted to the orientations instead (rotation_from_orientations):
+  /// the positions did not determine it.
+  bool rotation_from_orientations = false;
 
   Eigen::Vector3d apply(const Eigen::Vector3d& p) const { return scale * (R * p) + t; }
   Eigen::Quaterniond apply(const Eigen::Quaterniond& q) const {
@@ -46,6 +49,18 @@ struct Alignment {
   /// The rotation angle of R [rad].
   double angle_rad() const;
 };
+
+/// For a degenerate alignment of an oriented trajectory (e.g. a camera that stood still:
+/// coincident positions leave the rotation free), refits the rotation to the
+/// orientations, R = argmin sum |R R_est_i - R_true_i|_F (the SO(3) projection of
+/// sum R_true_i R_est_i^T; posyaw: its twist about z only), then the scale (sim3: least
+/// squares given R, 1 when the positions have no spread) and the translation. Sets
+/// rotation_from_orientations. Leaves a non-degenerate alignment (and `none`) unchanged.
+void refit_rotation_from_orientations(Alignment& alignment,
+                                      const std::vector<Eigen::Vector3d>& p_est,
+                                      const std::vector<Eigen::Vector3d>& p_true,
+                                      const std::vector<Eigen::Quaterniond>& q_est,
+                                      const std::vector<Eigen::Quaterniond>& q_true);
 
 /// Fits the alignment of `p_est` onto `p_true` (same length, pairwise associated).
 /// Needs at least 1 pair for posyaw and 3 for se3/sim3; throws std::invalid_argument with
