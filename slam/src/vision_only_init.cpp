@@ -33,10 +33,18 @@ VisionOnlyStep VisionOnlyInitialiser::process(
   if (!rot.ok || static_cast<int>(rot.inliers.size()) < config_.min_rotation_inliers) return step;
   const Pose T_W_C_rot{(ref.T_W_C.q * Eigen::Quaterniond(rot.R_1_2)).normalized(), ref.T_W_C.p};
 
+  // A translation shows as flow the best rotation cannot explain: outliers of the
+  // rotation fit (points at other depths), or parallax left after removing it. Then the
+  // 5-point decides, with its own rotation (a sideways translation partly looks like a
+  // rotation, so the rotation-only fit understates the parallax).
   const double parallax = median_parallax_rad(ref.bearings, bearings, rot.R_1_2);
-  if (parallax >= config_.min_parallax_rad) {
+  const double inlier_ratio =
+      static_cast<double>(rot.inliers.size()) / static_cast<double>(ids.size());
+  if (inlier_ratio < config_.rotation_inlier_ratio ||
+      parallax >= 0.25 * config_.min_parallax_rad) {
     const RelativePoseResult rel = relative_pose_ransac(f0, f1, config_.ransac);
-    if (rel.ok && static_cast<int>(rel.inliers.size()) >= config_.min_points) {
+    if (rel.ok && rel.median_parallax_rad >= config_.min_parallax_rad &&
+        static_cast<int>(rel.inliers.size()) >= config_.min_points) {
       Pose T_0_1 = rel.T_1_2;
       T_0_1.p = T_0_1.p.normalized() * config_.baseline;
       const Pose T_W_C1 = ref.T_W_C * T_0_1;

@@ -20,3 +20,7 @@ geoposed_test(slam_ba_tests
   SOURCES reprojection_error_test.cpp gnss_anchor_error_test.cpp relative_pose_error_test.cpp
           pose_prior_error_test.cpp bundle_adjuster_test.cpp
   LIBS geoposed::slam Ceres::ceres)
+
+# slam-visiononly: the start without priors (no GNSS), on synthetic data and the EuRoC clip.
+geoposed_test(slam_vision_only_tests SOURCES vision_only_test.cpp
+  LIBS geoposed::slam geoposed::core nlohmann_json::nlohmann_json)

@@ -8,7 +8,7 @@
 // Per frame (bearings by feature id):
 //   no reference yet        -> this frame is the reference; its pose defines W
 //   rotation to the reference (rotation_ransac) ...
-//     median rotation-compensated parallax < min_parallax_rad
+//     no translation seen (the 5-point's median parallax < min_parallax_rad)
 //                           -> a rotation-only pose: the reference's centre, the rotation
 //                              from the images (a camera turning or standing still:
 //                              nothing can be triangulated, yet its orientation is known)
@@ -37,6 +37,9 @@ struct VisionOnlyInitConfig {
   int min_features = 40;  ///< for a reference, and shared with it before re-referencing
   int min_points = 30;    ///< triangulated points for a map
   int min_rotation_inliers = 15;  ///< fewer: no pose for the frame
+  /// The 5-point runs when fewer of the shared features than this fit the rotation, or
+  /// the rotation-compensated parallax exceeds a quarter of min_parallax_rad.
+  double rotation_inlier_ratio = 0.9;
   double baseline = 1.0;  ///< length of the first baseline: the map's (arbitrary) unit
   RansacConfig ransac;
   TriangulationConfig triangulation;
