@@ -17,6 +17,7 @@ VisionOnlyStep VisionOnlyInitialiser::process(
     reference_ = Reference{t_ns, T_W_C, bearings};
     step.T_W_C = T_W_C;
     step.rotation_only = true;
+    step.new_reference = true;
     return step;
   }
   const Reference& ref = *reference_;
@@ -73,8 +74,10 @@ VisionOnlyStep VisionOnlyInitialiser::process(
   step.rotation_only = true;
   // Re-reference before the shared features run out, so the rotation chain holds W.
   if (static_cast<int>(ids.size()) < config_.min_features &&
-      static_cast<int>(bearings.size()) >= config_.min_features)
+      static_cast<int>(bearings.size()) >= config_.min_features) {
     reference_ = Reference{t_ns, T_W_C_rot, bearings};
+    step.new_reference = true;
+  }
   return step;
 }
 

@@ -246,7 +246,14 @@ void VisualSlam::vision_only_step(const TrackedFrame& tracked, const SlamFrame& 
   std::optional<Eigen::Quaterniond> q_W_C;
   if (frame.q_G_C) q_W_C = *frame.q_G_C;
   const VisionOnlyStep step = vision_only_init_.process(frame.t_ns, bearings_of(tracked), q_W_C);
+  if (step.new_reference && step.T_W_C) {
+    reference_keyframes_.push_back(KeyframeUpdate{
+        .keyframe_id = next_keyframe_id_++, .revision = 0, .t_ns = frame.t_ns, .T_W_C = *step.T_W_C});
+    result.keyframes.push_back(reference_keyframes_.back());
+  }
   if (step.map) {
+    std::erase_if(reference_keyframes_,
+                  [&](const KeyframeUpdate& k) { return k.t_ns == step.map->t0_ns; });
     install_vision_only_map(*step.map, result);
     if (state_ != TrackingState::kTracking) return;
   } else if (!step.T_W_C) {
@@ -612,6 +619,7 @@ std::vector<KeyframeUpdate> VisualSlam::finish() {
 
 std::vector<KeyframeUpdate> VisualSlam::all_keyframes() const {
   std::vector<KeyframeUpdate> out = retired_keyframes_;
+  out.insert(out.end(), reference_keyframes_.begin(), reference_keyframes_.end());
   for (const auto& [id, kf] : map_.keyframes())
     out.push_back(
         KeyframeUpdate{.keyframe_id = id, .revision = kf.revision, .t_ns = kf.t_ns, .T_W_C = kf.T_W_C});

@@ -5,6 +5,9 @@
 //    (rotation exact, translation direction exact, length = the configured baseline) and
 //    whose points are the true ones in that scale.
 //  - rotation_ransac with 20 % outliers; ImuAttitude's gravity and gyro integration.
+//  - A rendered walk (`simulate --scenario smoke`, seed 1) with its GNSS removed: the
+//    vision-only map (5-point start, tracking, keyframes, BA with the fixed gauge) through
+//    replay and bench --align sim3.
 //  - The real EuRoC clip (no GNSS) through `geoposed replay` and `geoposed bench
 //    --align sim3`: >= 95 % of frames tracked, the Sim(3) ATE and orientation error below
 //    bounds measured with margin (docs/BENCHMARKS.md, "SLAM without GNSS").
@@ -195,6 +198,7 @@ TEST(VisionOnlyEuroc, TracksTheClipAndMeetsItsBounds) {
   EXPECT_EQ(slam.at("tracking_losses").get<int>(), 0);
   EXPECT_EQ(slam.at("vision_only").at("frames").get<double>(), tracked);
   EXPECT_EQ(slam.at("camera_rows_slam").get<double>(), tracked);
+  EXPECT_GE(slam.at("keyframes").get<int>(), 1);  // the reference frame(s)
 
   const auto report = tmp.path() / "bench.json";
   // The truth is at the frame times, 50 ms apart give or take a few us.
@@ -218,6 +222,45 @@ TEST(VisionOnlyEuroc, TracksTheClipAndMeetsItsBounds) {
   const nlohmann::json j4 = read_json(report4);
   const auto& cam4 = j4.at("trajectories").at("camera");
   EXPECT_LT(cam4.at("rotation_deg").at("tilt").at("rmse").get<double>(), 1.5);
+}
+
+TEST(VisionOnlyRendered, AWalkWithoutGnssGetsAMapAtArbitraryScale) {
+  testing::TempDir tmp;
+  const auto session = tmp.path() / "s";
+  const auto sim = testing::run({GEOPOSED_BINARY, "simulate", "--out", session.string(),
+                                 "--scenario", "smoke", "--seed", "1", "--duration", "15"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  std::filesystem::remove_all(session / "gnss0");  // no GNSS: the filter never initialises
+  std::filesystem::remove_all(session / "pps0");
+  const auto out = tmp.path() / "out";
+  const auto r = testing::run(
+      {GEOPOSED_BINARY, "replay", session.string(), "--out", out.string(), "--sequential"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json summary = read_json(out / "summary.json");
+  EXPECT_FALSE(summary.at("filter_initialised").get<bool>());
+  const auto& slam = summary.at("slam");
+  SCOPED_TRACE(slam.dump());
+  const double frames = slam.at("frames").get<double>();
+  EXPECT_EQ(frames, 150);
+  EXPECT_GE(slam.at("frames_tracked").get<double>() / frames, 0.9);
+  EXPECT_GE(slam.at("vision_only").at("maps").get<int>(), 1);
+  EXPECT_GE(slam.at("keyframes").get<int>(), 5);
+  // Rotation-only until the walk gives parallax, then the map.
+  EXPECT_LT(slam.at("vision_only").at("frames_rotation_only").get<double>(), 0.5 * frames);
+
+  const auto report = tmp.path() / "bench.json";
+  const auto b = testing::run({GEOPOSED_BINARY, "bench", session.string(), out.string(),
+                               "--align", "sim3", "--json", report.string()});
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const nlohmann::json j = read_json(report);
+  const auto& kf = j.at("trajectories").at("keyframes");
+  const auto& cam = j.at("trajectories").at("camera");
+  // Measured on seed 1 (docs/BENCHMARKS.md, "SLAM without GNSS"): camera 0.088 m, keyframes
+  // 0.028 m and 0.32 deg; the bounds leave about 3x margin.
+  EXPECT_FALSE(cam.at("alignment").at("degenerate").get<bool>());
+  EXPECT_LT(cam.at("ate").at("position_m").at("rmse").get<double>(), 0.25);
+  EXPECT_LT(kf.at("ate").at("position_m").at("rmse").get<double>(), 0.12);
+  EXPECT_LT(kf.at("rotation_deg").at("angle").at("rmse").get<double>(), 1.0);
 }
 
 }  // namespace

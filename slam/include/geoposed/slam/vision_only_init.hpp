@@ -56,6 +56,7 @@ struct VisionOnlyMap {
 struct VisionOnlyStep {
   std::optional<Pose> T_W_C;   ///< this frame's pose, when there is one
   bool rotation_only = false;  ///< T_W_C holds the reference's centre (no parallax yet)
+  bool new_reference = false;  ///< this frame became the reference (with pose T_W_C)
   std::optional<VisionOnlyMap> map;  ///< set when a map was initialised (T_W_C = T_W_C1)
 };
 

@@ -177,6 +177,9 @@ class VisualSlam {
   int last_keyframe_tracked_ = 0;
   std::vector<SlamGnssFix> gnss_;  ///< by time; old ones pruned
   std::vector<KeyframeUpdate> retired_keyframes_;
+  /// The vision-only start's reference frames (rotation-only poses), as keyframes; the
+  /// one a map starts from is its first keyframe instead.
+  std::vector<KeyframeUpdate> reference_keyframes_;
   std::vector<Eigen::Vector3d> retired_points_;
   SlamStats stats_;
 };
