@@ -31,7 +31,12 @@ VisionOnlyStep VisionOnlyInitialiser::process(
     f1.push_back(f);
   }
   const RotationResult rot = rotation_ransac(f0, f1, config_.ransac);
-  if (!rot.ok || static_cast<int>(rot.inliers.size()) < config_.min_rotation_inliers) return step;
+  if (!rot.ok || static_cast<int>(rot.inliers.size()) < config_.min_rotation_inliers) {
+    // The reference is out of reach (e.g. the tracks broke at a gap in the images): W is
+    // given up and the next frame starts a new one.
+    if (static_cast<int>(ids.size()) < config_.min_rotation_inliers) reference_.reset();
+    return step;
+  }
   const Pose T_W_C_rot{(ref.T_W_C.q * Eigen::Quaterniond(rot.R_1_2)).normalized(), ref.T_W_C.p};
 
   // A translation shows as flow the best rotation cannot explain: outliers of the

@@ -210,7 +210,7 @@ SlamFrameResult VisualSlam::process(const SlamFrame& frame) {
   ++stats_.frames_tracked;
   if (map_vision_only_) ++stats_.frames_vision_only;
   result.vision_only = map_vision_only_;
-  result.camera = camera_estimate(frame, *T_W_C);
+  result.camera = camera_estimate(frame, *T_W_C, map_vision_only_);
 
   if (frame.prior || map_vision_only_) {
     const Keyframe& last = map_.last_keyframe();
@@ -229,7 +229,8 @@ SlamFrameResult VisualSlam::process(const SlamFrame& frame) {
   return result;
 }
 
-PoseEstimate VisualSlam::camera_estimate(const SlamFrame& frame, const Pose& T_W_C) const {
+PoseEstimate VisualSlam::camera_estimate(const SlamFrame& frame, const Pose& T_W_C,
+                                         bool vision_only) const {
   PoseEstimate camera;
   camera.t_ns = frame.t_ns;
   camera.frame = PoseFrame::kCamera;
@@ -237,7 +238,8 @@ PoseEstimate VisualSlam::camera_estimate(const SlamFrame& frame, const Pose& T_W
   camera.p_WX = T_W_C.p;
   camera.q_WX = T_W_C.q;
   if (frame.prior) camera.v_WX = frame.prior->v_WX;
-  camera.initialised = true;
+  // A vision-only pose is not in W (arbitrary scale and placement): not for clients.
+  camera.initialised = !vision_only;
   return camera;
 }
 
@@ -265,7 +267,7 @@ void VisualSlam::vision_only_step(const TrackedFrame& tracked, const SlamFrame& 
   ++stats_.frames_vision_only;
   result.vision_only = true;
   result.state = state_;
-  result.camera = camera_estimate(frame, *step.T_W_C);
+  result.camera = camera_estimate(frame, *step.T_W_C, true);
 }
 
 void VisualSlam::install_vision_only_map(const VisionOnlyMap& m, SlamFrameResult& result) {

@@ -97,6 +97,21 @@ TEST(VisionOnlyInit, PureRotationGivesRotationOnlyPoses) {
   EXPECT_LT(s.T_W_C->p.norm(), 1e-12);
 }
 
+TEST(VisionOnlyInit, BrokenTracksDropTheReferenceAndTheNextFrameStartsAnew) {
+  VisionOnlyInitialiser init;
+  const auto pts = scene(150, 6);
+  ASSERT_TRUE(init.process(0, view(pts, Pose{}), std::nullopt).T_W_C);
+  // After a gap the tracker's ids are new: nothing shared with the reference.
+  std::map<std::uint64_t, Eigen::Vector3d> renamed;
+  for (const auto& [id, f] : view(pts, Pose{})) renamed.emplace(id + 1000, f);
+  const VisionOnlyStep lost = init.process(1, renamed, std::nullopt);
+  EXPECT_FALSE(lost.T_W_C);
+  EXPECT_FALSE(init.has_reference());
+  const VisionOnlyStep again = init.process(2, renamed, std::nullopt);
+  ASSERT_TRUE(again.T_W_C);
+  EXPECT_TRUE(again.new_reference);
+}
+
 TEST(VisionOnlyInit, ParallaxRecoversTheTrueRelativePoseUpToScale) {
   VisionOnlyInitConfig config;
   config.baseline = 1.0;

@@ -185,7 +185,9 @@ ReplayResult run_replay(const ReplayOptions& options) {
   std::string slam_note = "disabled (--no-slam)";
   if (options.slam) {
     try {
-      slam = std::make_unique<SlamStage>(config.calibration, slam_fanout, options.warn);
+      // Vision-only start only without GNSS: with a receiver SLAM waits for the priors.
+      slam = std::make_unique<SlamStage>(config.calibration, slam_fanout, options.warn,
+                                         !layout.has(StreamId::kGnss0));
     } catch (const std::invalid_argument& e) {
       slam_note = std::string("not run: ") + e.what();
       if (options.warn) options.warn("SLAM " + slam_note + "; running fusion only");

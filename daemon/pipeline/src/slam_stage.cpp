@@ -20,6 +20,12 @@ constexpr std::uint64_t kSkipsReported = 10;
 /// The antenna position sigma [m] of a fix without a covariance.
 constexpr double kDefaultGnssSigmaM = 5.0;
 
+slam::VisualSlamConfig slam_config(bool vision_only_start) {
+  slam::VisualSlamConfig c;
+  c.vision_only_start = vision_only_start;
+  return c;
+}
+
 const CameraCalibration& usable_camera(const SessionCalibration& c) {
   if (!c.cam0) throw std::invalid_argument("SLAM needs a cam0 calibration; the session has none");
   return *c.cam0;
@@ -29,18 +35,21 @@ const CameraCalibration& usable_camera(const SessionCalibration& c) {
 
 struct SlamStage::Impl {
   Impl(const SessionCalibration& calibration, SlamSink& s,
-       std::function<void(const std::string&)> w)
+       std::function<void(const std::string&)> w, bool vision_only_start)
       : camera(usable_camera(calibration)),
-        slam(camera, calibration.gnss0 ? calibration.gnss0->p_imu_antenna : Eigen::Vector3d::Zero()),
+        slam(camera, calibration.gnss0 ? calibration.gnss0->p_imu_antenna : Eigen::Vector3d::Zero(),
+             slam_config(vision_only_start)),
         sink(s),
         warn(std::move(w)),
+        vision_only_start(vision_only_start),
         q_B_C(Eigen::Quaterniond(camera.T_cam_imu.rotation()).conjugate().normalized()) {}
 
   CameraCalibration camera;
   slam::VisualSlam slam;
-  slam::ImuAttitude attitude;  ///< the IMU's own attitude, for frames without a filter pose
   SlamSink& sink;
   std::function<void(const std::string&)> warn;
+  bool vision_only_start;
+  slam::ImuAttitude attitude;  ///< the IMU's own attitude, for frames without a filter pose
   SlamStageStats stats;
   Eigen::Quaterniond q_B_C;
 
@@ -91,6 +100,12 @@ struct SlamStage::Impl {
   }
 
   void on_frame(const SlamFrameInput& in) {
+    if (!in.camera.initialised && !vision_only_start) {
+      // No prior and no vision-only start (a session with GNSS): SLAM waits for the filter,
+      // as if the frame had not come (its tracker state unchanged).
+      ++stats.frames_without_prior;
+      return;
+    }
     ++stats.frames;
     slam::SlamFrame f;
     f.t_ns = in.camera.t_ns;
@@ -124,8 +139,8 @@ struct SlamStage::Impl {
 };
 
 SlamStage::SlamStage(const SessionCalibration& calibration, SlamSink& sink,
-                     std::function<void(const std::string&)> warn)
-    : impl_(std::make_unique<Impl>(calibration, sink, std::move(warn))) {}
+                     std::function<void(const std::string&)> warn, bool vision_only_start)
+    : impl_(std::make_unique<Impl>(calibration, sink, std::move(warn), vision_only_start)) {}
 
 SlamStage::~SlamStage() = default;
 

@@ -16,6 +16,9 @@
 //                              its inliers with the two poses: the two-keyframe map
 //   too few features shared -> the current frame (with its rotation-only pose) becomes the
 //                              reference (the chain keeps W)
+//   none left to fit a rotation (the tracks broke: a gap in the images)
+//                           -> no pose; the reference is dropped and the next frame
+//                              starts a new W
 // A plain deterministic object; it keeps only the reference.
 
 #include <Eigen/Core>

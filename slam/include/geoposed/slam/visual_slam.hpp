@@ -64,6 +64,7 @@ struct SlamFrameResult {
   TimestampNs t_ns = 0;
   TrackingState state = TrackingState::kNotInitialised;
   /// The refined camera pose (PoseSource::kSlam) when tracking; nullopt otherwise.
+  /// `initialised` is false for a vision-only pose (not in W).
   std::optional<PoseEstimate> camera;
   bool keyframe = false;                 ///< this frame became a keyframe
   /// `camera` is in a vision-only map's frame (arbitrary scale and placement, z up when
@@ -139,7 +140,7 @@ class VisualSlam {
   void vision_only_step(const TrackedFrame& tracked, const SlamFrame& frame,
                         SlamFrameResult& result);
   void install_vision_only_map(const VisionOnlyMap& map, SlamFrameResult& result);
-  PoseEstimate camera_estimate(const SlamFrame& frame, const Pose& T_W_C) const;
+  PoseEstimate camera_estimate(const SlamFrame& frame, const Pose& T_W_C, bool vision_only) const;
   void start_initialisation(const TrackedFrame& tracked, const SlamFrame& frame);
   bool try_initialise(const TrackedFrame& tracked, const SlamFrame& frame,
                       SlamFrameResult& result);

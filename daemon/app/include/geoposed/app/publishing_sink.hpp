@@ -39,7 +39,8 @@ class PublishingSink : public pipeline::PoseSink, public pipeline::SlamSink {
   }
   void on_slam_frame(const CameraFrame&, const PoseEstimate&,
                      const std::optional<PoseEstimate>& slam_camera) override {
-    if (slam_camera) publisher_.publish(*slam_camera);
+    // A vision-only SLAM pose (no GNSS yet: initialised = false) is not in W: not sent.
+    if (slam_camera && slam_camera->initialised) publisher_.publish(*slam_camera);
   }
   void on_keyframe(const PoseEstimate& keyframe) override { publisher_.publish(keyframe); }
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>&) override {

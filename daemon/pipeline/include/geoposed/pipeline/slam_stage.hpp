@@ -93,8 +93,11 @@ struct SlamStageStats {
 class SlamStage {
  public:
   /// Throws std::invalid_argument when the calibration has no usable cam0 (say why).
+  /// `vision_only_start`: frames without a filter pose start a vision-only map (a session
+  /// without GNSS); false: they are only counted (SLAM waits for the filter's priors, so
+  /// camera.tum never mixes a vision-only frame with W).
   SlamStage(const SessionCalibration& calibration, SlamSink& sink,
-            std::function<void(const std::string&)> warn = {});
+            std::function<void(const std::string&)> warn = {}, bool vision_only_start = false);
   ~SlamStage();
   SlamStage(const SlamStage&) = delete;
   SlamStage& operator=(const SlamStage&) = delete;
