@@ -18,6 +18,10 @@ add_library(geoposed_slam STATIC
   # slam-loop: loop closure (descriptors, detection, verification, merging)
   src/keyframe_descriptors.cpp
   src/loop_closer.cpp
+
+  # slam-visiononly: the start without priors (no GNSS)
+  src/vision_only_init.cpp
+  src/imu_attitude.cpp
 )
 add_library(geoposed::slam ALIAS geoposed_slam)
 target_include_directories(geoposed_slam PUBLIC include)

@@ -24,3 +24,7 @@ geoposed_test(slam_ba_tests
 # slam-loop: keyframe descriptors and LoopCloser on a synthetic map with a loop.
 geoposed_test(slam_loop_tests SOURCES loop_closer_test.cpp
   LIBS geoposed::slam opencv_imgproc)
+
+# slam-visiononly: the start without priors (no GNSS), on synthetic data and the EuRoC clip.
+geoposed_test(slam_vision_only_tests SOURCES vision_only_test.cpp
+  LIBS geoposed::slam geoposed::core nlohmann_json::nlohmann_json)

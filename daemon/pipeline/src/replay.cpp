@@ -106,6 +106,13 @@ class SlamFeed : public PoseSink {
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W) override {
     if (p_W) deliver_(SlamGnssInput{fix.t_ns, *p_W, fix.cov_enu});
   }
+  void on_unposed_frame(const CameraFrame& frame, TimestampNs t_imu) override {
+    PoseEstimate none;  // initialised = false: no filter pose
+    none.t_ns = t_imu;
+    none.frame = PoseFrame::kCamera;
+    deliver_(SlamFrameInput{frame, none});
+  }
+  void on_unposed_imu(const ImuSample& imu) override { deliver_(imu); }
 
  private:
   std::function<void(SlamInput)> deliver_;
@@ -178,7 +185,9 @@ ReplayResult run_replay(const ReplayOptions& options) {
   std::string slam_note = "disabled (--no-slam)";
   if (options.slam) {
     try {
-      slam = std::make_unique<SlamStage>(config.calibration, slam_fanout, options.warn);
+      // Vision-only start only without GNSS: with a receiver SLAM waits for the priors.
+      slam = std::make_unique<SlamStage>(config.calibration, slam_fanout, options.warn,
+                                         !layout.has(StreamId::kGnss0));
     } catch (const std::invalid_argument& e) {
       slam_note = std::string("not run: ") + e.what();
       if (options.warn) options.warn("SLAM " + slam_note + "; running fusion only");
@@ -365,6 +374,16 @@ ReplayResult run_replay(const ReplayOptions& options) {
                  {"map_resets", s.map_resets},
                  {"gate_rejections", s.gate_rejections},
                  {"gnss_fixes", s.gnss_fixes},
+                 {"frames_without_prior", s.frames_without_prior},
+                 {"vision_only",
+                  {{"maps", s.vision_only_maps},
+                   {"frames", s.frames_vision_only},
+                   {"frames_rotation_only", s.frames_rotation_only},
+                   {"note", s.frames_vision_only > 0
+                                ? "SLAM poses without the filter's priors: W is the first "
+                                  "frame's camera centre, gravity-aligned from the IMU, "
+                                  "arbitrary scale; not metric, not geo-registered"
+                                : ""}}},
                  {"images_skipped", skipped_images},
                  {"loop_candidates_tried", s.loop_candidates_tried},
                  {"loop_verified", s.loop_verified},

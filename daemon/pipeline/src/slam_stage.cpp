@@ -8,6 +8,7 @@
 
 #include "geoposed/core/error.hpp"
 #include "geoposed/images/session_images.hpp"
+#include "geoposed/slam/imu_attitude.hpp"
 #include "geoposed/slam/visual_slam.hpp"
 
 namespace geoposed::pipeline {
@@ -19,6 +20,12 @@ constexpr std::uint64_t kSkipsReported = 10;
 /// The antenna position sigma [m] of a fix without a covariance.
 constexpr double kDefaultGnssSigmaM = 5.0;
 
+slam::VisualSlamConfig slam_config(bool vision_only_start) {
+  slam::VisualSlamConfig c;
+  c.vision_only_start = vision_only_start;
+  return c;
+}
+
 const CameraCalibration& usable_camera(const SessionCalibration& c) {
   if (!c.cam0) throw std::invalid_argument("SLAM needs a cam0 calibration; the session has none");
   return *c.cam0;
@@ -28,17 +35,23 @@ const CameraCalibration& usable_camera(const SessionCalibration& c) {
 
 struct SlamStage::Impl {
   Impl(const SessionCalibration& calibration, SlamSink& s,
-       std::function<void(const std::string&)> w)
+       std::function<void(const std::string&)> w, bool vision_only_start)
       : camera(usable_camera(calibration)),
-        slam(camera, calibration.gnss0 ? calibration.gnss0->p_imu_antenna : Eigen::Vector3d::Zero()),
+        slam(camera, calibration.gnss0 ? calibration.gnss0->p_imu_antenna : Eigen::Vector3d::Zero(),
+             slam_config(vision_only_start)),
         sink(s),
-        warn(std::move(w)) {}
+        warn(std::move(w)),
+        vision_only_start(vision_only_start),
+        q_B_C(Eigen::Quaterniond(camera.T_cam_imu.rotation()).conjugate().normalized()) {}
 
   CameraCalibration camera;
   slam::VisualSlam slam;
   SlamSink& sink;
   std::function<void(const std::string&)> warn;
+  bool vision_only_start;
+  slam::ImuAttitude attitude;  ///< the IMU's own attitude, for frames without a filter pose
   SlamStageStats stats;
+  Eigen::Quaterniond q_B_C;
 
   void skip(const CameraFrame& frame, const std::string& reason, const std::string& detail) {
     const std::uint64_t n = ++stats.images_skipped[reason];
@@ -87,12 +100,23 @@ struct SlamStage::Impl {
   }
 
   void on_frame(const SlamFrameInput& in) {
+    if (!in.camera.initialised && !vision_only_start) {
+      // No prior and no vision-only start (a session with GNSS): SLAM waits for the filter,
+      // as if the frame had not come (its tracker state unchanged).
+      ++stats.frames_without_prior;
+      return;
+    }
     ++stats.frames;
     slam::SlamFrame f;
     f.t_ns = in.camera.t_ns;
     f.sequence = in.frame.sequence;
     f.image = load(in.frame);
-    f.prior = in.camera;
+    if (in.camera.initialised) {
+      f.prior = in.camera;
+    } else {
+      ++stats.frames_without_prior;
+      if (const auto q_G_B = attitude.attitude_at(f.t_ns)) f.q_G_C = (*q_G_B * q_B_C).normalized();
+    }
     const slam::SlamFrameResult r = slam.process(f);
     if (r.camera)
       ++stats.frames_tracked;
@@ -115,14 +139,16 @@ struct SlamStage::Impl {
 };
 
 SlamStage::SlamStage(const SessionCalibration& calibration, SlamSink& sink,
-                     std::function<void(const std::string&)> warn)
-    : impl_(std::make_unique<Impl>(calibration, sink, std::move(warn))) {}
+                     std::function<void(const std::string&)> warn, bool vision_only_start)
+    : impl_(std::make_unique<Impl>(calibration, sink, std::move(warn), vision_only_start)) {}
 
 SlamStage::~SlamStage() = default;
 
 void SlamStage::process(const SlamInput& input) {
   if (const auto* f = std::get_if<SlamFrameInput>(&input))
     impl_->on_frame(*f);
+  else if (const auto* imu = std::get_if<SlamImuInput>(&input))
+    impl_->attitude.add(*imu);
   else
     impl_->on_gnss(std::get<SlamGnssInput>(input));
 }
@@ -143,6 +169,10 @@ SlamStageStats SlamStage::stats() const {
   s.loop_verified = v.loop_verified;
   s.loop_closures = v.loop_closures;
   s.timings.loop_closure_s = v.timings.loop_closure_s;
+
+  s.frames_vision_only = v.frames_vision_only;
+  s.frames_rotation_only = v.frames_rotation_only;
+  s.vision_only_maps = v.vision_only_maps;
   s.timings.front_end_s = v.timings.front_end_s;
   s.timings.tracking_s = v.timings.tracking_s;
   s.timings.local_ba_s = v.timings.local_ba_s;

@@ -34,6 +34,7 @@
 #include "geoposed/slam/feature_tracker.hpp"
 #include "geoposed/slam/loop_closer.hpp"
 #include "geoposed/slam/slam_map.hpp"
+#include "geoposed/slam/vision_only_init.hpp"
 #include "geoposed/slam/visual_slam_config.hpp"
 
 namespace geoposed::slam {
@@ -47,6 +48,10 @@ struct SlamFrame {
   /// The filter's camera pose T_W_C at t_ns with covariance (PoseFrame::kCamera), when the
   /// filter is initialised.
   std::optional<PoseEstimate> prior;
+  /// Without a prior: the camera's attitude in a gravity-aligned frame (z up, yaw
+  /// arbitrary) from the IMU alone (ImuAttitude), when there is one. Orients a
+  /// vision-only map's W and seeds KLT with the frame-to-frame rotation.
+  std::optional<Eigen::Quaterniond> q_G_C;
 };
 
 enum class TrackingState { kNotInitialised, kTracking, kLost };
@@ -63,8 +68,12 @@ struct SlamFrameResult {
   TimestampNs t_ns = 0;
   TrackingState state = TrackingState::kNotInitialised;
   /// The refined camera pose (PoseSource::kSlam) when tracking; nullopt otherwise.
+  /// `initialised` is false for a vision-only pose (not in W).
   std::optional<PoseEstimate> camera;
   bool keyframe = false;                 ///< this frame became a keyframe
+  /// `camera` is in a vision-only map's frame (arbitrary scale and placement, z up when
+  /// the IMU gave gravity): not metric, not geo-registered.
+  bool vision_only = false;
   std::vector<KeyframeUpdate> keyframes; ///< keyframes refined while processing this frame
 };
 
@@ -104,6 +113,10 @@ struct SlamStats {
   std::uint64_t loop_verified = 0;          ///< passed P3P RANSAC verification
   std::uint64_t loop_closures = 0;          ///< merged and globally adjusted
   std::uint64_t loop_points_merged = 0;
+
+  std::uint64_t vision_only_maps = 0;       ///< maps started without priors (arbitrary scale)
+  std::uint64_t frames_vision_only = 0;     ///< tracked frames whose pose is vision-only
+  std::uint64_t frames_rotation_only = 0;   ///< of those, before a map: rotation, centre held
   SlamTimings timings;
 };
 
@@ -133,6 +146,11 @@ class VisualSlam {
 
  private:
   void reset_map(std::vector<KeyframeUpdate>& updates);
+  /// A frame without a prior and without a map: the vision-only start.
+  void vision_only_step(const TrackedFrame& tracked, const SlamFrame& frame,
+                        SlamFrameResult& result);
+  void install_vision_only_map(const VisionOnlyMap& map, SlamFrameResult& result);
+  PoseEstimate camera_estimate(const SlamFrame& frame, const Pose& T_W_C, bool vision_only) const;
   void start_initialisation(const TrackedFrame& tracked, const SlamFrame& frame);
   bool try_initialise(const TrackedFrame& tracked, const SlamFrame& frame,
                       SlamFrameResult& result);
@@ -164,6 +182,9 @@ class VisualSlam {
   SlamMap map_;
   LoopCloser loop_closer_;
   std::optional<Keyframe> init_keyframe_;  ///< the first keyframe while initialising
+  VisionOnlyInitialiser vision_only_init_;
+  bool map_vision_only_ = false;           ///< the current map was started without priors
+  std::optional<Eigen::Quaterniond> last_q_G_C_;  ///< previous frame's IMU attitude
   std::uint64_t next_keyframe_id_ = 0;
   int lost_in_row_ = 0;
   bool was_lost_ = false;
@@ -171,6 +192,9 @@ class VisualSlam {
   int last_keyframe_tracked_ = 0;
   std::vector<SlamGnssFix> gnss_;  ///< by time; old ones pruned
   std::vector<KeyframeUpdate> retired_keyframes_;
+  /// The vision-only start's reference frames (rotation-only poses), as keyframes; the
+  /// one a map starts from is its first keyframe instead.
+  std::vector<KeyframeUpdate> reference_keyframes_;
   std::vector<Eigen::Vector3d> retired_points_;
   SlamStats stats_;
 };

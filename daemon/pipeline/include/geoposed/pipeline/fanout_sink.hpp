@@ -23,6 +23,12 @@ class FanoutSink : public PoseSink {
   void on_position_estimate(const PoseEstimate& b) override {
     for (PoseSink* s : sinks_) s->on_position_estimate(b);
   }
+  void on_unposed_frame(const CameraFrame& f, TimestampNs t_imu) override {
+    for (PoseSink* s : sinks_) s->on_unposed_frame(f, t_imu);
+  }
+  void on_unposed_imu(const ImuSample& imu) override {
+    for (PoseSink* s : sinks_) s->on_unposed_imu(imu);
+  }
 
  private:
   std::vector<PoseSink*> sinks_;

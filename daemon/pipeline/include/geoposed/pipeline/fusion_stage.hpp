@@ -46,6 +46,15 @@ class PoseSink {
   /// (PoseEstimate::orientation_valid false), at every usable fix from the first on
   /// (issue 11, "no silent gaps"). Ignored unless a sink wants it.
   virtual void on_position_estimate(const PoseEstimate& body) { (void)body; }
+
+  /// While the filter has no pose (not initialised: e.g. no GNSS yet), each camera frame
+  /// (exposed at t_imu on the session clock) and each IMU sample, for SLAM's vision-only
+  /// start. Nothing once the filter is initialised.
+  virtual void on_unposed_frame(const CameraFrame& frame, TimestampNs t_imu) {
+    (void)frame;
+    (void)t_imu;
+  }
+  virtual void on_unposed_imu(const ImuSample& imu) { (void)imu; }
 };
 
 /// Where the world frame's origin came from.
