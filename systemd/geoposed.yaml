@@ -62,3 +62,12 @@ calibration:
 #   zupt: {enabled: true}
 #   init: {assume_forward: false, gsf_max_sigma_deg: 15}
 #   history_s: 2
+
+# SLAM's camera poses back into the filter (docs/slam.md, "Feedback"); replay only for
+# now (no camera driver). The values shown are the defaults.
+# slam:
+#   feedback: false
+#   feedback_mode: orientation   # or pose (with the filter's covariance added)
+#   feedback_delay_s: 0.5        # applied at frame time + this (below fusion.history_s)
+#   feedback_period_s: 1         # at most one pose per period
+#   feedback_sigma_deg: 1

@@ -9,6 +9,7 @@ add_library(geoposed_pipeline
   src/live.cpp
   src/status.cpp
   src/slam_stage.cpp
+  src/slam_feedback.cpp
 )
 add_library(geoposed::pipeline ALIAS geoposed_pipeline)
 target_include_directories(geoposed_pipeline PUBLIC include)

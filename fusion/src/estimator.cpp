@@ -583,11 +583,13 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
   }
   if (const auto* p = std::get_if<PoseMeasurement>(&q.m)) {
     UpdateOutcome u;
-    if (p->has_orientation) {
+    if (p->has_orientation && p->has_position) {
       u = ekf_update(st.x, st.P, linearize_pose(st.x, *p), gate_pose_[6]);
-    } else {
+    } else if (p->has_position) {
       u = ekf_update(st.x, st.P, linearize_pose_position(st.x, *p), gate_pose_[3]);
-    }
+    } else if (p->has_orientation) {
+      u = ekf_update(st.x, st.P, linearize_pose_orientation(st.x, *p), gate_pose_[3]);
+    }  // neither: nothing to apply (kRejectedNumerics)
     set_outcome(q.out1, to_outcome(u), counters_.pose, record);
   }
 }

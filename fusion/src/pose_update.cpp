@@ -14,16 +14,23 @@ Linearization<3> linearize_pose_position(const NominalState& x, const PoseMeasur
   return lin;
 }
 
+Linearization<3> linearize_pose_orientation(const NominalState& x, const PoseMeasurement& z) {
+  Linearization<3> lin;
+  const Eigen::Quaterniond q_WS_est = x.q_WB * z.T_B_S.q;
+  lin.r = quat_log(q_WS_est.conjugate() * z.T_W_S.q);
+  const Eigen::Matrix3d R_SB = z.T_B_S.q.toRotationMatrix().transpose();
+  lin.H.block<3, 3>(0, ErrorIndex::kTheta) = so3_right_jacobian_inverse(-lin.r) * R_SB;
+  lin.R = z.cov.bottomRightCorner<3, 3>();
+  return lin;
+}
+
 Linearization<6> linearize_pose(const NominalState& x, const PoseMeasurement& z) {
   const Linearization<3> pos = linearize_pose_position(x, z);
+  const Linearization<3> rot = linearize_pose_orientation(x, z);
   Linearization<6> lin;
-  lin.r.head<3>() = pos.r;
+  lin.r << pos.r, rot.r;
   lin.H.topRows<3>() = pos.H;
-  const Eigen::Quaterniond q_WS_est = x.q_WB * z.T_B_S.q;
-  const Eigen::Vector3d r_theta = quat_log(q_WS_est.conjugate() * z.T_W_S.q);
-  lin.r.tail<3>() = r_theta;
-  const Eigen::Matrix3d R_SB = z.T_B_S.q.toRotationMatrix().transpose();
-  lin.H.block<3, 3>(3, ErrorIndex::kTheta) = so3_right_jacobian_inverse(-r_theta) * R_SB;
+  lin.H.bottomRows<3>() = rot.H;
   lin.R = z.cov;
   return lin;
 }

@@ -188,6 +188,41 @@ fusion:
   expect_error("fusion:\n  kalman: 1\n", 2, "fusion.kalman: unknown key");
 }
 
+TEST(PipelineConfig, SlamFeedbackSwitchAndItsErrors) {
+  EXPECT_FALSE(parse_pipeline_config("", "geoposed.yaml").slam_feedback.enabled);
+  const PipelineConfig c = parse_pipeline_config(R"(
+slam:
+  feedback: true
+  feedback_mode: pose
+  feedback_delay_s: 0.25
+  feedback_period_s: 0
+  feedback_sigma_deg: 2
+  feedback_sigma_m: 0.2
+  feedback_prior_share: 0.5
+)",
+                                                 "geoposed.yaml");
+  EXPECT_TRUE(c.slam_feedback.enabled);
+  EXPECT_EQ(c.slam_feedback.mode, SlamFeedbackMode::kPose);
+  EXPECT_EQ(c.slam_feedback.delay_ns, 250'000'000);
+  EXPECT_EQ(c.slam_feedback.period_ns, 0);
+  EXPECT_NEAR(c.slam_feedback.orientation_sigma_rad, 2.0 * std::numbers::pi / 180.0, 1e-12);
+  EXPECT_EQ(c.slam_feedback.position_sigma_m, 0.2);
+  EXPECT_EQ(c.slam_feedback.prior_share, 0.5);
+  EXPECT_EQ(parse_pipeline_config("slam: {feedback: true}\n", "geoposed.yaml").slam_feedback.mode,
+            SlamFeedbackMode::kOrientation);
+
+  expect_error("slam:\n  feedback: perhaps\n", 2, "slam.feedback");
+  expect_error("slam:\n  feedback_mode: position\n", 2, "slam.feedback_mode: unknown mode");
+  expect_error("slam:\n  feedbak: true\n", 2, "slam.feedbak: unknown key");
+  expect_error("slam:\n  feedback_delay_s: 0\n", 2, "slam.feedback_delay_s");
+  expect_error("slam:\n  feedback_period_s: -1\n", 2, "slam.feedback_period_s: must be >= 0");
+  // Applied at t_k + D, the measurement must still be in the filter's history.
+  expect_error("slam:\n  feedback: true\n  feedback_delay_s: 2.5\n", 3,
+               "slam.feedback_delay_s: 2.5 s must be below fusion.history_s (2 s)");
+  EXPECT_NO_THROW(parse_pipeline_config(
+      "fusion: {history_s: 4}\nslam: {feedback: true, feedback_delay_s: 2.5}\n", "geoposed.yaml"));
+}
+
 TEST(PipelineConfig, GnssAsPlainPathAndIioWithExplicitPaths) {
   const PipelineConfig c = parse_pipeline_config(R"(devices:
   gnss0: /dev/ttyUSB0

@@ -131,6 +131,50 @@ TEST_F(ReplayCli, WithSlamSameFilesWhateverThreadsOrSpeed) {
   }
 }
 
+TEST_F(ReplayCli, WithSlamFeedbackSameFilesWhateverThreadsOrSpeed) {
+  // slam.feedback: SLAM's poses go back into the filter at t_k + D of sensor time; the
+  // fusion side waits for SLAM there, so the threads and the pace change nothing.
+  testing::TempDir cfg, a, b, c, off;
+  testing::write_file(cfg / "geoposed.yaml",
+                      "slam: {feedback: true, feedback_delay_s: 0.3, feedback_period_s: 0.2}\n");
+  const std::string config = (cfg / "geoposed.yaml").string();
+  const auto replay = [&](const testing::TempDir& out, std::vector<std::string> extra) {
+    std::vector<std::string> argv = {GEOPOSED_BINARY, "replay", session(), "--out",
+                                     out.path().string()};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    const auto r = run(argv);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return r.exit_code == 0;
+  };
+  ASSERT_TRUE(replay(a, {"--config", config}));
+  ASSERT_TRUE(replay(b, {"--config", config, "--sequential"}));
+  ASSERT_TRUE(replay(c, {"--config", config, "--speed", "50"}));
+  ASSERT_TRUE(replay(off, {}));
+  for (const char* f : {"filter.tum", "filter_cov.csv", "camera.tum", "keyframes.tum", "map.ply",
+                        "gnss.tum", "filter_state.csv"}) {
+    const std::string ref = read_file(a / f);
+    EXPECT_FALSE(ref.empty()) << f;
+    EXPECT_TRUE(ref == read_file(b / f)) << f << " differs between threaded and sequential";
+    EXPECT_TRUE(ref == read_file(c / f)) << f << " differs with --speed 50";
+  }
+  // The feedback did something: poses reached the filter and changed its track.
+  const json fb = json::parse(read_file(a / "summary.json"))["slam"]["feedback"];
+  ASSERT_TRUE(fb["enabled"].get<bool>()) << fb.dump(2);
+  EXPECT_EQ(fb["mode"], "orientation");
+  EXPECT_GT(fb["measurements"].get<int>(), 10) << fb.dump(2);
+  EXPECT_GT(fb["skipped_period"].get<int>(), 0) << fb.dump(2);
+  EXPECT_GT(fb["applied"].get<int>(), 0) << fb.dump(2);
+  EXPECT_EQ(fb["late"], 0);
+  EXPECT_EQ(fb["frames"].get<int>(), fb["measurements"].get<int>() +
+                                         fb["no_slam_pose"].get<int>() +
+                                         fb["skipped_period"].get<int>() +
+                                         fb["pending_at_end"].get<int>());
+  EXPECT_EQ(json::parse(read_file(a / "summary.json"))["filter_counters"]["pose"]["accepted"],
+            fb["applied"]);
+  EXPECT_FALSE(read_file(a / "filter.tum") == read_file(off / "filter.tum"));
+  EXPECT_EQ(json::parse(read_file(off / "summary.json"))["slam"]["feedback"]["enabled"], false);
+}
+
 TEST_F(ReplayCli, WithSlamMissingAndCorruptImagesAreSkippedCountedAndNamed) {
   testing::TempDir dir;
   const auto sim = run({GEOPOSED_BINARY, "simulate", "--out", (dir / "s").string(), "--scenario",

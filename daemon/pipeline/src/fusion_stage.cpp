@@ -161,6 +161,10 @@ void FusionStage::emit_filter_pose(TimestampNs t) {
   ++stats_.filter_poses;
 }
 
+void FusionStage::add_pose(const fusion::PoseMeasurement& m) {
+  if (estimator_) estimator_->add_pose(m);
+}
+
 void FusionStage::finish() {
   fixes_.clear();
   nmea_.flush(fixes_);

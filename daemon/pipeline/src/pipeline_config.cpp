@@ -1,5 +1,6 @@
 #include "geoposed/pipeline/pipeline_config.hpp"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -362,6 +363,48 @@ FusionTuning read_fusion(const YamlDoc& d, const YAML::Node& n) {
   return t;
 }
 
+SlamFeedbackConfig read_slam(const YamlDoc& d, const YAML::Node& n, double history_s,
+                             const YAML::Node* history_node) {
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  SlamFeedbackConfig c;
+  std::optional<YAML::Node> delay_node;
+  d.each(n, "slam",
+         {"feedback", "feedback_mode", "feedback_delay_s", "feedback_period_s",
+          "feedback_sigma_deg", "feedback_sigma_m", "feedback_prior_share"},
+         [&](const std::string& key, const YAML::Node& v) {
+           const std::string k = "slam." + key;
+           if (key == "feedback") {
+             c.enabled = d.boolean(v, k);
+           } else if (key == "feedback_mode") {
+             const std::string name = d.string(v, k);
+             const auto mode = slam_feedback_mode_from_string(name);
+             if (!mode) d.fail(v, k + ": unknown mode '" + name + "' (orientation, pose)");
+             c.mode = *mode;
+           } else if (key == "feedback_delay_s") {
+             c.delay_ns = from_seconds(d.positive(v, k));
+             delay_node = v;
+           } else if (key == "feedback_period_s") {
+             const double p = d.number(v, k);
+             if (p < 0) d.fail(v, k + ": must be >= 0");
+             c.period_ns = from_seconds(p);
+           } else if (key == "feedback_sigma_deg") {
+             c.orientation_sigma_rad = d.positive(v, k) * kDeg;
+           } else if (key == "feedback_sigma_m") {
+             c.position_sigma_m = d.positive(v, k);
+           } else {
+             const double share = d.number(v, k);
+             if (share < 0) d.fail(v, k + ": must be >= 0");
+             c.prior_share = share;
+           }
+         });
+  // Applied at t_k + D, the measurement must still be inside the estimator's history.
+  if (to_seconds(c.delay_ns) >= history_s)
+    d.fail(delay_node ? *delay_node : (history_node ? *history_node : n),
+           fmt::format("slam.feedback_delay_s: {} s must be below fusion.history_s ({} s)",
+                       to_seconds(c.delay_ns), history_s));
+  return c;
+}
+
 }  // namespace
 
 void FusionTuning::apply(fusion::EstimatorConfig& c) const {
@@ -384,7 +427,8 @@ void FusionTuning::apply(fusion::EstimatorConfig& c) const {
 }
 
 const std::vector<std::string>& pipeline_sections() {
-  static const std::vector<std::string> names = {"devices", "calibration", "origin", "fusion"};
+  static const std::vector<std::string> names = {"devices", "calibration", "origin", "fusion",
+                                                 "slam"};
   return names;
 }
 
@@ -399,6 +443,13 @@ PipelineConfig read_pipeline_config(const YamlDoc& d, const YamlSections& sectio
   if (const YAML::Node* v = given("calibration"); v && !v->IsNull())
     read_calibration(d, *v, c.calibration);
   if (const YAML::Node* v = given("origin")) c.origin = read_origin(d, *v);
+  if (const YAML::Node* v = given("slam"); v && !v->IsNull()) {
+    const YAML::Node* fusion = given("fusion");
+    const YAML::Node history =
+        fusion && fusion->IsMap() ? (*fusion)["history_s"] : YAML::Node();
+    c.slam_feedback = read_slam(d, *v, c.fusion.history_s.value_or(fusion::EstimatorConfig{}.history_s),
+                                history ? &history : nullptr);
+  }
   return c;
 }
 

@@ -17,6 +17,7 @@
 #include "geoposed/pipeline/fanout_sink.hpp"
 #include "geoposed/pipeline/pacer.hpp"
 #include "geoposed/pipeline/replay_outputs.hpp"
+#include "geoposed/pipeline/slam_feedback.hpp"
 #include "geoposed/pipeline/slam_stage.hpp"
 
 namespace geoposed::pipeline {
@@ -93,6 +94,33 @@ class SlamFanout : public SlamSink {
   }
 };
 
+/// SLAM's frame results as feedback measurements for the filter (FeedbackSchedule::post).
+class FeedbackPoster : public SlamSink {
+ public:
+  FeedbackPoster(FeedbackSchedule& schedule, SlamFeedbackConfig config, Pose T_B_C)
+      : schedule_(schedule), config_(config), T_B_C_(T_B_C) {}
+  void on_slam_frame(const CameraFrame&, const PoseEstimate& filter_camera,
+                     const std::optional<PoseEstimate>& slam_camera) override {
+    std::optional<fusion::PoseMeasurement> m;
+    bool skipped = false;
+    if (slam_camera) {
+      skipped = last_fed_ && slam_camera->t_ns - *last_fed_ < config_.period_ns;
+      if (!skipped) {
+        m = feedback_measurement(config_, T_B_C_, filter_camera, *slam_camera);
+        last_fed_ = slam_camera->t_ns;
+      }
+    }
+    schedule_.post(filter_camera.t_ns, std::move(m), skipped);
+  }
+  void on_keyframe(const PoseEstimate&) override {}
+
+ private:
+  FeedbackSchedule& schedule_;
+  SlamFeedbackConfig config_;
+  Pose T_B_C_;
+  std::optional<TimestampNs> last_fed_;
+};
+
 /// The fusion stage's outputs that SLAM uses (camera frames with the filter's camera
 /// pose and its covariance, GNSS fixes with a position), handed on as SlamInputs in
 /// production order.
@@ -153,6 +181,30 @@ nlohmann::ordered_json counters_json(const fusion::EstimatorCounters& c) {
           {"pose", upd(c.pose)}};
 }
 
+/// summary.json's slam.feedback: the switch, what was fed, and the filter's verdict.
+nlohmann::ordered_json feedback_json(const SlamFeedbackConfig& config, const FeedbackCounters& c,
+                                     const fusion::Estimator* estimator) {
+  if (!config.enabled) return {{"enabled", false}};
+  nlohmann::ordered_json j = {{"enabled", true},
+                              {"mode", to_string(config.mode)},
+                              {"delay_s", to_seconds(config.delay_ns)},
+                              {"period_s", to_seconds(config.period_ns)},
+                              {"sigma_deg", config.orientation_sigma_rad * 180.0 / M_PI},
+                              {"prior_share", config.prior_share}};
+  if (config.mode == SlamFeedbackMode::kPose) j["sigma_m"] = config.position_sigma_m;
+  const fusion::UpdateCounters u = estimator ? estimator->counters().pose : fusion::UpdateCounters{};
+  j["frames"] = c.frames;
+  j["measurements"] = c.measurements;
+  j["applied"] = u.accepted;
+  j["rejected_gate"] = u.rejected_gate;
+  j["rejected_numerics"] = u.rejected_numerics;
+  j["no_slam_pose"] = c.no_slam_pose;
+  j["skipped_period"] = c.skipped_period;
+  j["late"] = c.late;
+  j["pending_at_end"] = c.pending_at_end;
+  return j;
+}
+
 }  // namespace
 
 ReplayResult run_replay(const ReplayOptions& options) {
@@ -201,7 +253,21 @@ ReplayResult run_replay(const ReplayOptions& options) {
     slam->process(in);
     slam_busy_s += seconds_since(t0);
   };
+  // Feedback: SLAM's result for frame t_k reaches the filter before the first sample
+  // after t_k + D; the fusion side waits for it there (so threads and speed do not matter).
+  std::optional<FeedbackSchedule> feedback;
+  std::optional<FeedbackPoster> feedback_poster;
+  if (slam && options.slam_feedback.enabled) {
+    feedback.emplace(options.slam_feedback.delay_ns, FeedbackSchedule::Policy::kWait);
+    const Pose T_B_C = config.calibration.cam0
+                           ? Pose::from_isometry(config.calibration.cam0->T_cam_imu.inverse())
+                           : Pose{};
+    feedback_poster.emplace(*feedback, options.slam_feedback, T_B_C);
+    slam_fanout.sinks.push_back(&*feedback_poster);
+  }
   SlamFeed feed([&](SlamInput in) {
+    if (feedback)
+      if (const auto* f = std::get_if<SlamFrameInput>(&in)) feedback->expect(f->camera.t_ns);
     if (slam_queue)
       slam_queue->push(std::move(in));  // false only once SLAM failed (its error is rethrown)
     else
@@ -224,7 +290,16 @@ ReplayResult run_replay(const ReplayOptions& options) {
   ReplaySource source(layout, options.speed, stopping, options.warn);
   double fusion_busy_s = 0;
 
+  std::vector<fusion::PoseMeasurement> due;
+  double feedback_wait_s = 0;
   const auto fuse = [&](const Sample& s) {
+    if (feedback) {
+      const auto w0 = Clock::now();
+      due.clear();
+      feedback->take_due(timestamp_of(s), due);
+      feedback_wait_s += seconds_since(w0);
+      for (const fusion::PoseMeasurement& m : due) stage.add_pose(m);
+    }
     const auto t0 = Clock::now();
     stage.process(s);
     if (options.status) options.status->update(status_of(stage));
@@ -247,10 +322,12 @@ ReplayResult run_replay(const ReplayOptions& options) {
       } catch (...) {
         slam_error = std::current_exception();
         fusion_failed.store(true);
+        if (feedback) feedback->close();  // the fusion side must not wait for it
       }
       slam_queue->close();
     });
   const auto stop_slam_thread = [&] {
+    if (feedback) feedback->finish();  // what is still due after the last sample: dropped
     if (slam_queue) slam_queue->close();
     if (slam_thread.joinable()) slam_thread.join();
   };
@@ -325,6 +402,10 @@ ReplayResult run_replay(const ReplayOptions& options) {
     result.slam_ran = true;
     result.slam = slam->stats();
   }
+  if (feedback) {
+    result.feedback = feedback->counters();
+    result.timings.push_back({"fusion_waiting_for_slam", feedback_wait_s});
+  }
   result.wall_time_s = seconds_since(wall_start);
 
   nlohmann::ordered_json j;
@@ -364,6 +445,8 @@ ReplayResult run_replay(const ReplayOptions& options) {
                  {"gnss_fixes", s.gnss_fixes},
                  {"images_skipped", skipped_images},
                  {"loop_closures", 0},
+                 {"feedback",
+                  feedback_json(options.slam_feedback, result.feedback, stage.estimator())},
                  {"timings_s",
                   {{"image_load", s.timings.image_load_s},
                    {"front_end", s.timings.front_end_s},

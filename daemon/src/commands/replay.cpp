@@ -118,6 +118,7 @@ int run_replay_command(const ReplayArgs& a) {
       o.config_calibration = pl.calibration;
       o.config_origin = pl.origin;
       o.tune = [tuning = pl.fusion](fusion::EstimatorConfig& ec) { tuning.apply(ec); };
+      o.slam_feedback = pl.slam_feedback;
     }
     if (!a.socket.empty()) pc.socket_path = a.socket;
     if (!a.gpsd.empty()) pc.gpsd_address = a.gpsd;

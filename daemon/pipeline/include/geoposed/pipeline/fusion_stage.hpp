@@ -97,6 +97,11 @@ class FusionStage {
   void process(const Sample& sample);
   /// End of input: completes the last GNSS epoch.
   void finish();
+  /// A delayed pose measurement (SLAM feedback) for the estimator; ignored before the
+  /// origin is known (the estimator counts what it cannot use).
+  void add_pose(const fusion::PoseMeasurement& m);
+  /// T_B_C of cam0 (identity without one).
+  const Pose& T_B_C() const { return T_B_C_; }
 
   const FusionStageStats& stats() const { return stats_; }
   /// The world origin, once known.

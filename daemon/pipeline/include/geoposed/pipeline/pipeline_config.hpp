@@ -1,6 +1,6 @@
 #pragma once
 // The pipeline's sections of the geoposed configuration file (systemd/geoposed.yaml):
-// `devices:`, `calibration:`, `origin:` and `fusion:` (filter tuning). The file is read
+// `devices:`, `calibration:`, `origin:`, `fusion:` (filter tuning) and `slam:` (feedback). The file is read
 // once, by app::load_configuration (daemon/app), which hands each module its sections;
 // `service:` and `logging:` are service::read_service_config's.
 // An unknown key inside a section or a bad value is an InputError naming the file, line
@@ -24,6 +24,7 @@
 #include "geoposed/core/geodesy.hpp"
 #include "geoposed/core/yaml.hpp"
 #include "geoposed/fusion/estimator_config.hpp"
+#include "geoposed/pipeline/slam_feedback.hpp"
 
 namespace geoposed::pipeline {
 
@@ -88,11 +89,21 @@ struct FusionTuning {
   void apply(fusion::EstimatorConfig& c) const;
 };
 
+/// slam: SLAM's camera poses fed back into the filter (docs/slam.md, "Feedback").
+///   slam:
+///     feedback: BOOL                  (default false)
+///     feedback_mode: orientation|pose (default orientation)
+///     feedback_delay_s: F             (D, default 0.5; below fusion.history_s)
+///     feedback_period_s: F            (at most one pose per period, default 1; 0: every frame)
+///     feedback_sigma_deg: F           (orientation sigma, default 1)
+///     feedback_sigma_m: F             (pose mode: position sigma, default 0.05)
+///     feedback_prior_share: F         (share of the filter's covariance added, default 1)
 struct PipelineConfig {
   DevicesConfig devices;
   SessionCalibration calibration;  ///< what the file gives (blocks may be missing)
   std::optional<Geodetic> origin;  ///< world frame origin; none: the first valid fix
   FusionTuning fusion;
+  SlamFeedbackConfig slam_feedback;
 };
 
 /// The top-level sections read_pipeline_config reads.

@@ -5,6 +5,8 @@
 //   fusion thread:  queue -> FusionStage -> sinks (result files, publishers)
 //   slam thread:    (frame, filter camera pose) and GNSS fixes -> BoundedQueue<SlamInput>
 //                   -> SlamStage -> slam sinks (camera.tum, publishers); not with --no-slam
+//                   -> with slam.feedback: FeedbackSchedule -> the fusion thread applies
+//                   frame t_k's pose before its first sample after t_k + D
 //
 // The queue applies back-pressure (push waits), so nothing is dropped, and the fusion
 // stage sees the reader's order exactly: outputs do not depend on --speed or on thread
@@ -32,6 +34,9 @@ struct ReplayOptions {
   std::optional<std::filesystem::path> out;  ///< result files; none: nothing written
   double speed = 0;                          ///< <= 0 or inf: as fast as possible
   bool slam = true;                          ///< visual refinement requested
+  /// SLAM's poses back into the filter (`slam:` of --config): applied at t_k + D of
+  /// sensor time, the fusion stage waiting for SLAM there (deterministic at any speed).
+  SlamFeedbackConfig slam_feedback;
   bool sequential = false;
   std::size_t queue_capacity = 1024;
   std::function<void(fusion::EstimatorConfig&)> tune;
@@ -84,6 +89,7 @@ struct ReplayResult {
   std::vector<StageTiming> timings;
   bool slam_ran = false;
   SlamStageStats slam;
+  FeedbackCounters feedback;  ///< with slam_feedback.enabled
   std::string summary_json;  ///< what summary.json holds
 };
 
