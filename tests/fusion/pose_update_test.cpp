@@ -53,7 +53,8 @@ TEST(PoseUpdate, OrientationOnlyTakesItsCovarianceBlockAndLeavesAnUncorrelatedPo
   z.has_position = false;
   z.cov.topLeftCorner<3, 3>() *= 1e6;  // must not be used
   const Linearization<3> rot = linearize_pose_orientation(x, z);
-  EXPECT_TRUE(rot.R == z.cov.bottomRightCorner<3, 3>());
+  const Eigen::Matrix3d R_rot = z.cov.bottomRightCorner<3, 3>();
+  EXPECT_EQ(rot.R, R_rot);
   const Eigen::Vector3d p_before = x.p_WB;
   ASSERT_TRUE(ekf_update(x, P, rot, 0.0).accepted());
   const ErrorVector e = state_error(truth, x);
