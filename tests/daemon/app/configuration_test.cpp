@@ -63,7 +63,7 @@ TEST(Configuration, AnEmptyFileHasTheDefaults) {
 TEST(Configuration, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of("servce:\n  socket: /x\n"),
             "g.yaml:1: servce: unknown key (top level: service, logging, devices, calibration, "
-            "origin, fusion)");
+            "origin, fusion, slam)");
   EXPECT_EQ(error_of("service:\n  socket: /a\n  sokcet_mode: \"0660\"\n"),
             "g.yaml:3: service.sokcet_mode: unknown key");
   EXPECT_EQ(error_of("fusion:\n  history_s: -1\n"), "g.yaml:2: fusion.history_s: must be > 0");
