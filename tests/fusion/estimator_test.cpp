@@ -167,10 +167,7 @@ TEST(Estimator, InitialisesFromRestAndHoldsStillWithZupts) {
   EXPECT_GT(est.counters().zupt.accepted, 200u);
   EXPECT_GT(est.counters().zero_rate.accepted, 200u);
   EXPECT_GT(est.counters().mag_heading.accepted, 100u);
-  // The IMU core's covariance is PD (the GNSS vertical error state is off here: the
-  // synthetic receiver is white, config_for, so its variance stays 0).
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, kCoreDim, kCoreDim>> es(
-      st.P.topLeftCorner<kCoreDim, kCoreDim>());
+  Eigen::SelfAdjointEigenSolver<ErrorCovariance> es(st.P);
   EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
   const PoseEstimate pe = est.pose_estimate();
   EXPECT_TRUE(pe.initialised);
