@@ -101,6 +101,7 @@ class FeedbackPoster : public SlamSink {
       : schedule_(schedule), config_(config), T_B_C_(T_B_C) {}
   void on_slam_frame(const CameraFrame&, const PoseEstimate& filter_camera,
                      const std::optional<PoseEstimate>& slam_camera) override {
+    if (!filter_camera.initialised) return;  // not expected (SlamFeed): a vision-only pose
     std::optional<fusion::PoseMeasurement> m;
     bool skipped = false;
     if (slam_camera) {
@@ -276,8 +277,11 @@ ReplayResult run_replay(const ReplayOptions& options) {
     slam_fanout.sinks.push_back(&*feedback_poster);
   }
   SlamFeed feed([&](SlamInput in) {
+    // Only frames with the filter's pose get a SLAM result back (FeedbackPoster): SLAM
+    // passes over the others (or, without GNSS, starts vision-only: nothing to feed back).
     if (feedback)
-      if (const auto* f = std::get_if<SlamFrameInput>(&in)) feedback->expect(f->camera.t_ns);
+      if (const auto* f = std::get_if<SlamFrameInput>(&in); f && f->camera.initialised)
+        feedback->expect(f->camera.t_ns);
     if (slam_queue)
       slam_queue->push(std::move(in));  // false only once SLAM failed (its error is rethrown)
     else
