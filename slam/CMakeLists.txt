@@ -17,6 +17,7 @@ add_library(geoposed_slam STATIC
   src/keyframe_policy.cpp
   # slam-loop: loop closure (descriptors, detection, verification, merging)
   src/keyframe_descriptors.cpp
+  src/grey_image.cpp  # the front end's one image conversion (tracker, descriptors)
   src/loop_closer.cpp
 
   # slam-visiononly: the start without priors (no GNSS)

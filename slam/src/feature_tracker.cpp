@@ -1,5 +1,7 @@
 #include "geoposed/slam/feature_tracker.hpp"
 
+#include "grey_image.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -9,40 +11,6 @@
 #include <utility>
 
 namespace geoposed::slam {
-namespace {
-
-/// The 8-bit grey image of `image`, or an empty Mat when it cannot be converted.
-cv::Mat to_grey(const cv::Mat& image) {
-  if (image.empty() || image.dims != 2) return {};
-  cv::Mat eight;
-  switch (image.depth()) {
-    case CV_8U:
-      eight = image;
-      break;
-    case CV_16U:
-      image.convertTo(eight, CV_8U, 1.0 / 256.0);
-      break;
-    default:
-      return {};  // float or signed images: not a camera frame we know how to scale
-  }
-  cv::Mat grey;
-  switch (eight.channels()) {
-    case 1:
-      grey = eight;
-      break;
-    case 3:
-      cv::cvtColor(eight, grey, cv::COLOR_BGR2GRAY);
-      break;
-    case 4:
-      cv::cvtColor(eight, grey, cv::COLOR_BGRA2GRAY);
-      break;
-    default:
-      return {};
-  }
-  return grey;
-}
-
-}  // namespace
 
 FeatureTracker::FeatureTracker(CameraModel camera, FeatureTrackerConfig config)
     : camera_(std::move(camera)), config_(config) {
@@ -65,7 +33,7 @@ TrackedFrame FeatureTracker::track(TimestampNs t_ns, const cv::Mat& image,
                                    const std::optional<Eigen::Matrix3d>& R_prev_cur) {
   TrackedFrame out;
   out.t_ns = t_ns;
-  cv::Mat grey = to_grey(image);
+  cv::Mat grey = to_grey8(image);
   bool usable = !grey.empty() && grey.cols == camera_.width() && grey.rows == camera_.height();
   if (usable) {
     cv::Scalar mean, stddev;

@@ -1,5 +1,7 @@
 #include "geoposed/slam/keyframe_descriptors.hpp"
 
+#include "grey_image.hpp"
+
 #include <bit>
 #include <cstring>
 #include <opencv2/core.hpp>
@@ -11,38 +13,12 @@ namespace {
 
 constexpr int kPatchSize = 31;  // ORB's default patch and border
 
-/// The 8-bit grey image (the conversions FeatureTracker accepts), or empty.
-cv::Mat to_grey(const cv::Mat& image) {
-  if (image.empty() || image.dims != 2) return {};
-  cv::Mat eight;
-  if (image.depth() == CV_8U)
-    eight = image;
-  else if (image.depth() == CV_16U)
-    image.convertTo(eight, CV_8U, 1.0 / 256.0);
-  else
-    return {};
-  cv::Mat grey;
-  switch (eight.channels()) {
-    case 1:
-      grey = eight;
-      break;
-    case 3:
-      cv::cvtColor(eight, grey, cv::COLOR_BGR2GRAY);
-      break;
-    case 4:
-      cv::cvtColor(eight, grey, cv::COLOR_BGRA2GRAY);
-      break;
-    default:
-      return {};
-  }
-  return grey;
-}
 
 }  // namespace
 
 DescriptorMap compute_descriptors(const cv::Mat& image, const std::vector<Feature>& features) {
   DescriptorMap out;
-  const cv::Mat grey = to_grey(image);
+  const cv::Mat grey = to_grey8(image);
   if (grey.empty() || features.empty()) return out;
   std::vector<cv::KeyPoint> keypoints;
   keypoints.reserve(features.size());
