@@ -30,3 +30,19 @@ target_include_directories(geoposed_drivers PUBLIC include)
 target_link_libraries(geoposed_drivers
   PUBLIC geoposed::nmea Threads::Threads
   PRIVATE PkgConfig::GPIOD spdlog::spdlog fmt::fmt)
+
+# geoposed::v4l2  the V4L2 camera: system-call layer, mmap streaming, pixel formats (OpenCV
+#                 decodes YUYV and MJPEG), the reconnecting camera and its thread. Apart
+#                 from geoposed::drivers so that the other drivers stay free of OpenCV.
+add_library(geoposed_v4l2
+  src/v4l2/syscalls.cpp
+  src/v4l2/pixel_format.cpp
+  src/v4l2/stream.cpp
+  src/v4l2/camera.cpp
+  src/v4l2/camera_driver.cpp
+)
+add_library(geoposed::v4l2 ALIAS geoposed_v4l2)
+target_include_directories(geoposed_v4l2 PUBLIC include)
+target_link_libraries(geoposed_v4l2
+  PUBLIC geoposed::core opencv_core Threads::Threads
+  PRIVATE opencv_imgproc opencv_imgcodecs spdlog::spdlog fmt::fmt)

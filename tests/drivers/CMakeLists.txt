@@ -26,3 +26,7 @@ endif()
 geoposed_test(iio_driver_tests
   SOURCES iio_scan_test.cpp iio_imu_driver_test.cpp iio_hardware_test.cpp
   LIBS geoposed::drivers)
+
+geoposed_test(v4l2_camera_tests
+  SOURCES v4l2_camera_test.cpp v4l2_hardware_test.cpp
+  LIBS geoposed::v4l2 opencv_imgcodecs)
