@@ -54,6 +54,19 @@ TEST(LivePipeline, StopDrainsWhatIsQueued) {
   EXPECT_TRUE(s.origin_known);
 }
 
+TEST(LivePipeline, CameraFramesAreCountedAsTheirOwnKind) {
+  NullSink sink;
+  LivePipeline live(options(sink, 3));  // not started
+  for (int k = 0; k < 4; ++k) live.offer(CameraFrame{imu_at(k).t_ns, static_cast<std::uint64_t>(k), {}});
+  LiveStats s = live.stats();
+  EXPECT_EQ(s.offered[LivePipeline::kCamera], 4u);
+  EXPECT_EQ(s.dropped[LivePipeline::kCamera], 1u);
+  EXPECT_EQ(s.offered[LivePipeline::kImu], 0u);
+  live.start();
+  live.stop();
+  EXPECT_EQ(live.stats().stage.frames, 3u);
+}
+
 TEST(LivePipeline, AFullQueueDropsAndCountsPerKindInsteadOfWaiting) {
   NullSink sink;
   LivePipeline live(options(sink, 10));  // not started: nothing is taken out

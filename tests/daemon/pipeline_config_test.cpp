@@ -270,8 +270,47 @@ TEST(PipelineConfig, ErrorsNameKeyAndLine) {
   }
 }
 
-TEST(PipelineConfig, CameraDeviceIsAClearErrorNotSilentlyIgnored) {
-  expect_error("devices:\n  cam0: /dev/video0\n", 2, "camera driver not implemented yet");
+TEST(PipelineConfig, CameraDeviceAsPathOrMapping) {
+  PipelineConfig c = parse_pipeline_config("devices:\n  cam0: /dev/video0\n", "geoposed.yaml");
+  ASSERT_TRUE(c.devices.cam0);
+  EXPECT_EQ(c.devices.cam0->device, "/dev/video0");
+  EXPECT_EQ(c.devices.cam0->format, "");
+  EXPECT_EQ(c.devices.cam0->width, 0);
+  EXPECT_EQ(c.devices.cam0->buffers, 4u);
+  EXPECT_FALSE(c.devices.cam0->exposure_ms);
+  c = parse_pipeline_config(R"(devices:
+  cam0:
+    device: /dev/v4l/by-id/usb-Cam-video-index0
+    format: mjpg
+    width: 640
+    height: 480
+    rate_hz: 30
+    buffers: 6
+    exposure_ms: 8
+)",
+                            "geoposed.yaml");
+  ASSERT_TRUE(c.devices.cam0);
+  EXPECT_EQ(c.devices.cam0->device, "/dev/v4l/by-id/usb-Cam-video-index0");
+  EXPECT_EQ(c.devices.cam0->format, "MJPEG");
+  EXPECT_EQ(c.devices.cam0->width, 640);
+  EXPECT_EQ(c.devices.cam0->height, 480);
+  EXPECT_DOUBLE_EQ(c.devices.cam0->rate_hz, 30);
+  EXPECT_EQ(c.devices.cam0->buffers, 6u);
+  EXPECT_DOUBLE_EQ(*c.devices.cam0->exposure_ms, 8);
+}
+
+TEST(PipelineConfig, CameraDeviceErrorsNameKeyAndLine) {
+  expect_error("devices:\n  cam0: video0\n", 2, "devices.cam0.device: must be an absolute path");
+  expect_error("devices:\n  cam0: {device: /dev/video0, format: RGB3}\n", 2,
+               "devices.cam0.format: 'RGB3' is not GREY, YUYV or MJPEG");
+  expect_error("devices:\n  cam0: {device: /dev/video0, width: 640}\n", 2,
+               "devices.cam0: give width and height together");
+  expect_error("devices:\n  cam0:\n    device: /dev/video0\n    buffers: 1\n", 4,
+               "devices.cam0.buffers");
+  expect_error("devices:\n  cam0:\n    device: /dev/video0\n    fps: 30\n", 4,
+               "devices.cam0.fps: unknown key");
+  expect_error("devices:\n  cam0: {device: /dev/video0, rate_hz: 0}\n", 2,
+               "devices.cam0.rate_hz: must be > 0");
 }
 
 TEST(PipelineConfig, InlineCalibrationWithSessionKeys) {

@@ -256,12 +256,41 @@ TEST_F(RunProcess, AForeignStoredCalibrationIsNamedIgnoredAndShownInTheStatus) {
   EXPECT_EQ(read_file(file), foreign);
 }
 
+// A configured camera that is not there (unplugged at start) does not stop the service:
+// the driver retries with backoff, the other devices are served, the status shows cam0.
+TEST_F(RunProcess, AMissingCameraIsRetriedWhileTheServiceRuns) {
+  std::string config = rig_.config("info");
+  const fs::path camera = rig_.dir() / "dev" / "video-unplugged";
+  ASSERT_NE(config.find("devices:\n"), std::string::npos);
+  config.replace(config.find("devices:\n"), 9, "devices:\n  cam0: " + camera.string() + "\n");
+  write_file(rig_.dir() / "geoposed.yaml", config);
+  Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()});
+  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();
+  const PlayingRig playing(rig_);
+  json st;
+  for (int i = 0; i < 500; ++i) {  // up to ~10 s of status requests, until the IMU has a rate
+    const auto r = run({GEOPOSECTL_BINARY, "--socket", rig_.socket(), "status", "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    st = json::parse(r.out);
+    if (st["sensors"].contains("imu0") && st["sensors"]["imu0"]["rate_hz"].get<double>() > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(st["sensors"].contains("cam0")) << st.dump();
+  EXPECT_EQ(st["sensors"]["cam0"]["samples"], 0) << st.dump();
+  EXPECT_GT(st["sensors"]["imu0"]["rate_hz"].get<double>(), 0) << st.dump();
+  EXPECT_NE(server.err().find("cam0: cannot open: " + camera.string() +
+                              ": No such file or directory; retrying"),
+            std::string::npos)
+      << server.err();
+  EXPECT_EQ(server.stop(SIGTERM), 0) << server.err();
+}
+
 TEST(RunCli, ConfigurationErrorsAreNamed) {
   TempDir dir_;
-  write_file(dir_ / "geoposed.yaml", "devices:\n  cam0: /dev/video0\n");
+  write_file(dir_ / "geoposed.yaml", "devices:\n  cam0: {device: /dev/video0, format: RGB3}\n");
   auto r = run({GEOPOSED_BINARY, "run", "--config", (dir_ / "geoposed.yaml").string()});
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("geoposed.yaml:2: devices.cam0: camera driver not implemented yet"),
+  EXPECT_NE(r.err.find("geoposed.yaml:2: devices.cam0.format: 'RGB3' is not GREY, YUYV or MJPEG"),
             std::string::npos)
       << r.err;
   write_file(dir_ / "geoposed.yaml", "logging: {level: info}\n");

@@ -18,6 +18,7 @@
 #include "geoposed/drivers/gnss_driver.hpp"
 #include "geoposed/drivers/gpiod_pps_source.hpp"
 #include "geoposed/drivers/iio_imu_driver.hpp"
+#include "geoposed/drivers/v4l2/camera_driver.hpp"
 #include "geoposed/pipeline/live.hpp"
 #include "geoposed/service/logging.hpp"
 #include "geoposed/service/notifier.hpp"
@@ -60,6 +61,7 @@ struct LiveService::Impl {
     std::unique_ptr<drivers::IioImuDriver> driver;
   };
   std::vector<Iio> iio;
+  std::unique_ptr<drivers::V4l2CameraDriver> camera;
   std::optional<CalibrationKeeper> keeper;
   std::optional<StatusReporter> reporter;
   std::string last_state;
@@ -137,6 +139,24 @@ struct LiveService::Impl {
     iio.push_back({label, std::make_unique<drivers::IioImuDriver>(ic, cb)});
   }
 
+  /// cam0: frames go to the fusion stage (the filter's camera pose at each exposure is
+  /// published); the images are not kept (SLAM runs in replay only, so far).
+  void make_camera(const pipeline::CameraDeviceConfig& c) {
+    drivers::V4l2CameraConfig vc;
+    vc.label = "cam0";
+    vc.stream.path = c.device;
+    if (!c.format.empty()) vc.stream.format = drivers::parse_pixel_format(c.format);
+    vc.stream.width = c.width;
+    vc.stream.height = c.height;
+    vc.stream.rate_hz = c.rate_hz;
+    vc.stream.buffers = c.buffers;
+    if (c.exposure_ms) vc.stream.exposure_s = *c.exposure_ms * 1e-3;
+    camera = std::make_unique<drivers::V4l2CameraDriver>(
+        vc, [this](const drivers::CameraFrameOut& f) {
+          live->offer(CameraFrame{f.capture.t_ns, f.index, {}});
+        });
+  }
+
   /// The status sensors: the configured devices, with their drivers' error counters.
   std::vector<StatusReporter::Sensor> sensors(const pipeline::DevicesConfig& dev) const {
     std::vector<StatusReporter::Sensor> v;
@@ -155,6 +175,15 @@ struct LiveService::Impl {
                      return is.bad_records + is.disconnects;
                    }});
     }
+    if (camera) {
+      const drivers::V4l2CameraDriver* cam = camera.get();
+      v.push_back({"cam0", pipeline::kCameraSample,
+                   [cam](const pipeline::PipelineStatus&) {
+                     const drivers::V4l2CameraStats cs = cam->stats();
+                     return cs.disconnects + cs.stream.bad_frames + cs.stream.bad_timestamps;
+                   },
+                   [cam](const pipeline::PipelineStatus&) { return cam->stats().stream.dropped; }});
+    }
     return v;
   }
 
@@ -163,7 +192,7 @@ struct LiveService::Impl {
                    !options.gpsd.empty());
     service::configure_logging(running().service.log_level);
     const pipeline::DevicesConfig& dev = running().pipeline.devices;
-    if (!dev.gnss0 && !dev.imu0 && !dev.mag0)
+    if (!dev.gnss0 && !dev.imu0 && !dev.mag0 && !dev.cam0)
       throw InputError(options.config, "no devices: configure devices.gnss0 and/or devices.imu0");
     const SessionCalibration& cal = running().pipeline.calibration;
     if (dev.imu0 && !cal.imu0)
@@ -184,12 +213,16 @@ struct LiveService::Impl {
     if (dev.gnss0) make_gnss(dev);
     if (dev.imu0) make_iio(*dev.imu0, "imu0");
     if (dev.mag0) make_iio(*dev.mag0, "mag0");
+    if (dev.cam0) make_camera(*dev.cam0);
+    if (dev.cam0 && !cal.cam0)
+      spdlog::warn("no calibration.cam0: camera poses assume the camera at the IMU (T_cam_imu = I)");
     reporter.emplace(sensors(dev), Clock::now(), &*keeper);
     if (gnss) gnss->start();
     for (Iio& d : iio) d.driver->start();
+    if (camera) camera->start();
     notifier.ready();
-    spdlog::info("running: {}{}{}", dev.gnss0 ? "gnss0 " : "", dev.imu0 ? "imu0 " : "",
-                 dev.mag0 ? "mag0" : "");
+    spdlog::info("running: {}{}{}{}", dev.gnss0 ? "gnss0 " : "", dev.imu0 ? "imu0 " : "",
+                 dev.mag0 ? "mag0 " : "", dev.cam0 ? "cam0" : "");
   }
 
   /// SIGHUP: what can change at run time is applied; a broken file changes nothing.
@@ -232,6 +265,7 @@ struct LiveService::Impl {
     notifier.stopping();
     if (gnss) gnss->stop();
     for (Iio& d : iio) d.driver->stop();
+    if (camera) camera->stop();
     if (live) live->stop();
     if (live && keeper) keeper->flush(live->stats().mag_calibration, unix_now_ns());
     if (publisher) publisher->stop();

@@ -29,7 +29,7 @@ service::StatusReport StatusReporter::report(const pipeline::PipelineStatus& s,
     out.name = sensor.name;
     out.rate_hz = dt > 0 ? static_cast<double>(delta) / dt : 0.0;
     out.samples = count;
-    out.dropped = s.dropped[sensor.kind];
+    out.dropped = s.dropped[sensor.kind] + (sensor.device_dropped ? sensor.device_dropped(s) : 0);
     out.errors = sensor.errors ? sensor.errors(s) : 0;
     st.sensors.push_back(out);
   }

@@ -7,6 +7,7 @@ LivePipeline::Kind kind_of(const Sample& s) {
   if (std::holds_alternative<MagSample>(s)) return LivePipeline::kMag;
   if (std::holds_alternative<NmeaSentence>(s)) return LivePipeline::kNmea;
   if (std::holds_alternative<PpsEdge>(s)) return LivePipeline::kPps;
+  if (std::holds_alternative<CameraFrame>(s)) return LivePipeline::kCamera;
   return LivePipeline::kImu;
 }
 

@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -208,14 +209,49 @@ IioDeviceConfig read_iio(const YamlDoc& d, const YAML::Node& n, const std::strin
   return c;
 }
 
+CameraDeviceConfig read_camera_device(const YamlDoc& d, const YAML::Node& n, const std::string& w) {
+  CameraDeviceConfig c;
+  if (n.IsScalar()) {
+    c.device = d.string(n, w);
+  } else {
+    bool have_w = false, have_h = false;
+    d.each(n, w, {"device", "format", "width", "height", "rate_hz", "buffers", "exposure_ms"},
+           [&](const std::string& key, const YAML::Node& v) {
+             const std::string k = w + "." + key;
+             if (key == "device") c.device = d.string(v, k);
+             if (key == "format") {
+               std::string f = d.string(v, k);
+               for (char& ch : f) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+               if (f == "MJPG") f = "MJPEG";
+               if (f != "GREY" && f != "YUYV" && f != "MJPEG")
+                 d.fail(v, k + ": '" + d.string(v, k) + "' is not GREY, YUYV or MJPEG");
+               c.format = f;
+             }
+             if (key == "width") {
+               c.width = static_cast<int>(d.whole(v, k, 1, 16384));
+               have_w = true;
+             }
+             if (key == "height") {
+               c.height = static_cast<int>(d.whole(v, k, 1, 16384));
+               have_h = true;
+             }
+             if (key == "rate_hz") c.rate_hz = d.positive(v, k);
+             if (key == "buffers") c.buffers = static_cast<unsigned>(d.whole(v, k, 2, 32));
+             if (key == "exposure_ms") c.exposure_ms = d.positive(v, k);
+           });
+    if (have_w != have_h) d.fail(n, w + ": give width and height together");
+  }
+  if (c.device.empty() || c.device.front() != '/')
+    d.fail(n, w + ".device: must be an absolute path such as /dev/video0 or /dev/v4l/by-id/...");
+  return c;
+}
+
 void read_devices(const YamlDoc& d, const YAML::Node& n, DevicesConfig& out) {
   d.each(n, "devices", {"gnss0", "pps0", "imu0", "mag0", "cam0"},
          [&](const std::string& key, const YAML::Node& v) {
            const std::string w = "devices." + key;
            if (key == "cam0") {
-             // Honest rather than silently ignored: there is no V4L2 driver yet.
-             d.fail(v, w + ": camera driver not implemented yet (remove devices.cam0; "
-                           "geoposed run uses GNSS, IMU and magnetometer only)");
+             out.cam0 = read_camera_device(d, v, w);
            } else if (key == "gnss0") {
              GnssDeviceConfig g;
              if (v.IsScalar()) {

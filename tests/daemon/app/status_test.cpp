@@ -53,6 +53,26 @@ TEST(StatusReporter, StateLineAndPerSensorRatesFromThePipelineStatus) {
   EXPECT_EQ(StatusReporter::summary(r), "tracking, 3 fixes, imu0 200 Hz (2 dropped), gnss0 0 Hz");
 }
 
+TEST(StatusReporter, ACameraShowsItsRateDropsAndReconnects) {
+  const StatusReporter::Clock::time_point t0{};
+  std::uint64_t device_drops = 0, reconnects = 0;
+  StatusReporter reporter({{"cam0", pipeline::kCameraSample,
+                            [&](const pipeline::PipelineStatus&) { return reconnects; },
+                            [&](const pipeline::PipelineStatus&) { return device_drops; }}},
+                          t0);
+  pipeline::PipelineStatus s;
+  s.offered[pipeline::kCameraSample] = 60;
+  s.dropped[pipeline::kCameraSample] = 1;
+  device_drops = 2;
+  reconnects = 1;
+  const service::StatusReport r = reporter.report(s, t0 + 2s);
+  ASSERT_EQ(r.sensors.size(), 1u);
+  EXPECT_EQ(r.sensors[0].name, "cam0");
+  EXPECT_DOUBLE_EQ(r.sensors[0].rate_hz, 30.0);
+  EXPECT_EQ(r.sensors[0].dropped, 3u);  // the queue's and the camera's own
+  EXPECT_EQ(r.sensors[0].errors, 1u);
+}
+
 TEST(ReplayStatus, TheBoardFollowsTheReplayAsLiveStatsFollowRun) {
   testing::TempDir dir;
   simulate::Simulator sim(simulate::find_scenario("smoke"),

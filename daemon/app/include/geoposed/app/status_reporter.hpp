@@ -29,6 +29,9 @@ class StatusReporter {
     pipeline::SampleKind kind;  ///< which counters are its samples
     /// Its error count (bad records, rejected sentences, disconnects); none: 0.
     std::function<std::uint64_t(const pipeline::PipelineStatus&)> errors;
+    /// Samples the device itself lost (a camera's skipped sequence numbers), added to the
+    /// queue's drops; none: 0.
+    std::function<std::uint64_t(const pipeline::PipelineStatus&)> device_dropped = {};
   };
 
   /// `start`: the time the counters started from (the first report's rates divide by

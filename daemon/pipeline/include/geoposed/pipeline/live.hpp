@@ -1,7 +1,7 @@
 #pragma once
 // LivePipeline: the live service's half of the pipeline (`geoposed run`).
 //
-//   driver threads (GNSS, PPS, IMU, magnetometer) --offer()--> BoundedQueue<Sample>
+//   driver threads (GNSS, PPS, IMU, magnetometer, camera) --offer()--> BoundedQueue<Sample>
 //   fusion thread:  queue -> FusionStage -> sinks (the publisher)
 //
 // The same FusionStage and sinks as replay; only the source differs. Drivers offer()
@@ -56,7 +56,7 @@ class LivePipeline {
   LiveStats stats() const;
   using Kind = SampleKind;
   static constexpr Kind kImu = kImuSample, kMag = kMagSample, kNmea = kNmeaSample,
-                        kPps = kPpsSample;
+                        kPps = kPpsSample, kCamera = kCameraSample;
 
  private:
   void run();
@@ -66,7 +66,7 @@ class LivePipeline {
   BoundedQueue<Sample> queue_;
   mutable std::mutex mutex_;  // guards stage_ (fusion thread) against stats()
   FusionStage stage_;
-  std::array<std::uint64_t, 4> offered_{}, dropped_{};  // under counters_mutex_
+  std::array<std::uint64_t, kSampleKinds> offered_{}, dropped_{};  // under counters_mutex_
   mutable std::mutex counters_mutex_;
   std::thread thread_;
   bool stopped_ = false;

@@ -58,11 +58,26 @@ struct IioDeviceConfig {
   std::filesystem::path dev;         ///< explicit character device
 };
 
+/// devices.cam0: a V4L2 camera. `cam0: /dev/video0` (or a /dev/v4l/by-id/ symlink, stable
+/// across replugs), or a mapping with `device` and optionally `format` (GREY, YUYV or
+/// MJPEG; default: the first of those the camera offers), `width` + `height` [px],
+/// `rate_hz`, `buffers` (the mmap ring, default 4) and `exposure_ms` (the exposure time
+/// for mid-exposure stamps, when the camera does not report V4L2_CID_EXPOSURE_ABSOLUTE).
+struct CameraDeviceConfig {
+  std::string device;
+  std::string format;  ///< "GREY", "YUYV", "MJPEG"; empty: the first offered
+  int width = 0, height = 0;
+  double rate_hz = 0;
+  unsigned buffers = 4;
+  std::optional<double> exposure_ms;
+};
+
 struct DevicesConfig {
   std::optional<GnssDeviceConfig> gnss0;
   std::optional<PpsDeviceConfig> pps0;
   std::optional<IioDeviceConfig> imu0;
   std::optional<IioDeviceConfig> mag0;
+  std::optional<CameraDeviceConfig> cam0;
 };
 
 /// fusion: tuning on top of the estimator's defaults (docs/fusion.md, "Tuning"); only the

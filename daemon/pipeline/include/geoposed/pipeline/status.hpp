@@ -16,13 +16,20 @@
 namespace geoposed::pipeline {
 
 /// Kinds of samples a source offers, the index of PipelineStatus::offered/dropped.
-enum SampleKind : std::size_t { kImuSample = 0, kMagSample = 1, kNmeaSample = 2, kPpsSample = 3 };
+enum SampleKind : std::size_t {
+  kImuSample = 0,
+  kMagSample = 1,
+  kNmeaSample = 2,
+  kPpsSample = 3,
+  kCameraSample = 4
+};
+inline constexpr std::size_t kSampleKinds = 5;
 
 struct PipelineStatus {
   FusionStageStats stage;
   /// Samples offered by the source and dropped (queue full), by SampleKind. Replay
   /// drops nothing: offered is what the stage processed.
-  std::array<std::uint64_t, 4> offered{}, dropped{};
+  std::array<std::uint64_t, kSampleKinds> offered{}, dropped{};
   std::uint64_t nmea_rejected = 0;  ///< sentences the NMEA parser rejected
   std::size_t queued = 0;
   bool origin_known = false;
