@@ -32,7 +32,7 @@ devices:
   # pps0: {chip: gpiochip0, line: 17, active_low: false}   # PPS for gnss0 (libgpiod)
   imu0: {device: iio:device0, sampling_frequency: 200}     # or {name: bmi160}
   # mag0: {name: ak8975}                                   # a separate IIO magnetometer
-  # cam0: not supported yet (no V4L2 driver): configuring it is an error
+  # cam0: {device: /dev/v4l/by-id/usb-CAMERA-video-index0, format: MJPEG, width: 640, height: 480, rate_hz: 30}
 
 # Calibration, inline with session.yaml's (Kalibr's) keys ...
 calibration:
