@@ -30,3 +30,8 @@ geoposed_test(iio_driver_tests
 geoposed_test(v4l2_camera_tests
   SOURCES v4l2_camera_test.cpp v4l2_hardware_test.cpp
   LIBS geoposed::v4l2 opencv_imgcodecs)
+
+if(GEOPOSED_BUILD_BENCHMARKS)
+  add_executable(geoposed_v4l2_bench v4l2_bench.cpp)
+  target_link_libraries(geoposed_v4l2_bench PRIVATE geoposed::v4l2 opencv_imgcodecs benchmark::benchmark)
+endif()

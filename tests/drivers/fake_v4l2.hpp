@@ -18,7 +18,11 @@
 #include <cstring>
 #include <deque>
 #include <functional>
+#include <algorithm>
+#include <cmath>
 #include <map>
+#include <optional>
+#include <string>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
