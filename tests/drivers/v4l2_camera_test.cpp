@@ -223,6 +223,20 @@ TEST(V4l2Camera, MovesStampsToMidExposure) {
   }
 }
 
+TEST(V4l2Camera, FollowsAChangingExposure) {
+  FakeV4l2 fake;  // SOE stamps
+  fake.exposure_100us = 100;  // 10 ms
+  Collector got;
+  V4l2Camera camera(fake, config_for(fake), [&] { return fake.clock(); }, got.callback(), quiet());
+  run(camera, fake, [&] { return got.frames.size() >= 3; });
+  fake.exposure_100us = 20;  // auto exposure: 2 ms
+  run(camera, fake, [&] { return got.frames.size() >= 80; });  // well over a second
+  EXPECT_EQ(got.frames.front().capture.t_ns, fake.stamp_of.at(0) + 5'000'000);
+  EXPECT_EQ(got.frames.back().capture.t_ns, fake.stamp_of.at(got.frames.back().index) + 1'000'000);
+  ASSERT_TRUE(camera.info().exposure_s);
+  EXPECT_DOUBLE_EQ(*camera.info().exposure_s, 0.002);
+}
+
 TEST(V4l2Camera, UsesTheDequeueTimeWithoutAMonotonicStamp) {
   FakeV4l2 fake;
   fake.timestamp_flags = V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN;

@@ -163,14 +163,11 @@ bool V4l2Stream::open(std::string& error) {
   }
 
   // Exposure, for mid-exposure times.
-  if (config_.exposure_s) {
+  if (config_.exposure_s)
     info_.exposure_s = config_.exposure_s;
-  } else {
-    v4l2_control ctrl{};
-    ctrl.id = V4L2_CID_EXPOSURE_ABSOLUTE;
-    if (sys_.ioctl(fd_, VIDIOC_G_CTRL, &ctrl) >= 0 && ctrl.value > 0)
-      info_.exposure_s = ctrl.value * 100e-6;
-  }
+  else
+    read_exposure();
+  exposure_read_ns_.reset();
 
   // The buffer ring.
   v4l2_requestbuffers req{};
@@ -227,6 +224,15 @@ void V4l2Stream::close() {
   fd_ = -1;
 }
 
+void V4l2Stream::read_exposure() {
+  v4l2_control ctrl{};
+  ctrl.id = V4L2_CID_EXPOSURE_ABSOLUTE;
+  if (sys_.ioctl(fd_, VIDIOC_G_CTRL, &ctrl) >= 0 && ctrl.value > 0)
+    info_.exposure_s = ctrl.value * 100e-6;
+  else
+    info_.exposure_s.reset();
+}
+
 V4l2Stream::Next V4l2Stream::next(int timeout_ms, const std::function<TimestampNs()>& now,
                                   CameraCapture& out, std::string& error) {
   if (fd_ < 0) {
@@ -270,8 +276,15 @@ V4l2Stream::Next V4l2Stream::next(int timeout_ms, const std::function<TimestampN
   if (last_sequence_ && b.sequence > *last_sequence_ + 1) stats_.dropped += b.sequence - *last_sequence_ - 1;
   last_sequence_ = b.sequence;
 
-  // Time.
+  // Time. Auto exposure changes it: the control is read again once a second.
   const TimestampNs now_ns = now();
+  if (!config_.exposure_s) {
+    if (!exposure_read_ns_) exposure_read_ns_ = now_ns;
+    if (now_ns - *exposure_read_ns_ >= kNanosecondsPerSecond) {
+      read_exposure();
+      exposure_read_ns_ = now_ns;
+    }
+  }
   TimestampNs t = 0;
   const bool monotonic =
       (b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;

@@ -10,7 +10,8 @@
 // with the configured size (or the current one), read back: another format or size than
 // asked is an error naming both; VIDIOC_S_PARM for the frame rate where the driver
 // supports V4L2_CAP_TIMEPERFRAME; the exposure (V4L2_CID_EXPOSURE_ABSOLUTE, 100 us units)
-// when readable; VIDIOC_REQBUFS (MMAP, `buffers`), VIDIOC_QUERYBUF + mmap each, VIDIOC_QBUF
+// when readable (read again once a second while streaming: auto exposure changes it),
+// unless the configuration gives it; VIDIOC_REQBUFS (MMAP, `buffers`), VIDIOC_QUERYBUF + mmap each, VIDIOC_QBUF
 // all, VIDIOC_STREAMON. Every failure names the path and the step.
 //
 // next(): poll(2), VIDIOC_DQBUF, decode (pixel_format.hpp), VIDIOC_QBUF the buffer back.
@@ -114,6 +115,7 @@ class V4l2Stream {
   };
   bool fail(std::string& error, const std::string& what);
   bool xioctl(unsigned long request, void* arg, const char* name, std::string& error);
+  void read_exposure();  // V4L2_CID_EXPOSURE_ABSOLUTE into info_.exposure_s
 
   V4l2Syscalls& sys_;
   V4l2StreamConfig config_;
@@ -125,6 +127,7 @@ class V4l2Stream {
   std::optional<std::uint32_t> last_sequence_;
   std::optional<TimestampNs> last_t_;
   std::string last_bad_frame_;
+  std::optional<TimestampNs> exposure_read_ns_;
 };
 
 }  // namespace geoposed::drivers
