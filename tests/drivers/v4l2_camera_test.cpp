@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <iostream>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 
@@ -332,6 +333,8 @@ TEST(V4l2Camera, TenThousandFramesThroughEagainADropAndAnUnplug) {
   EXPECT_EQ(*fake.replugged_ns - *fake.unplugged_ns, kNanosecondsPerSecond);
   EXPECT_GE(*st.last_open_ns, *fake.replugged_ns);
   EXPECT_LE(*st.last_open_ns - *fake.replugged_ns, 2 * kNanosecondsPerSecond);
+  std::cout << "reopened " << to_seconds(*st.last_open_ns - *fake.replugged_ns)
+            << " s after the replug\n";
   // open, lost, cannot open (retrying), open.
   ASSERT_GE(states.size(), 4u);
   EXPECT_EQ(states[0].first, V4l2Camera::State::kOpen);
