@@ -8,6 +8,9 @@ add_library(geoposed_slam STATIC
   # slam-ba: residuals and bundle adjustment (Ceres)
   src/residuals/reprojection_error.cpp
   src/residuals/gnss_anchor_error.cpp
+  src/residuals/gnss_biased_anchor_error.cpp
+  src/residuals/gnss_bias_gauss_markov_error.cpp
+  src/residuals/gnss_bias_prior_error.cpp
   src/residuals/relative_pose_error.cpp
   src/residuals/pose_prior_error.cpp
   src/bundle_adjuster.cpp

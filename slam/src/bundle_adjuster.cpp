@@ -9,6 +9,9 @@
 #include <unordered_map>
 
 #include "geoposed/slam/residuals/gnss_anchor_error.hpp"
+#include "geoposed/slam/residuals/gnss_bias_gauss_markov_error.hpp"
+#include "geoposed/slam/residuals/gnss_bias_prior_error.hpp"
+#include "geoposed/slam/residuals/gnss_biased_anchor_error.hpp"
 #include "geoposed/slam/residuals/pose_prior_error.hpp"
 #include "geoposed/slam/residuals/relative_pose_error.hpp"
 #include "geoposed/slam/residuals/reprojection_error.hpp"
@@ -44,7 +47,10 @@ Eigen::Matrix<double, N, N> whitening(const Eigen::Matrix<double, N, N>& covaria
 struct Indexed {
   std::unordered_map<std::uint64_t, std::size_t> keyframe;
   std::unordered_map<std::uint64_t, std::size_t> point;
+  std::unordered_map<std::uint64_t, std::size_t> bias;
   std::vector<Eigen::Matrix3d> gnss_S;
+  std::vector<Eigen::Matrix3d> link_S;
+  std::vector<Eigen::Matrix3d> bias_prior_S;
   std::vector<Matrix6d> relative_S;
   std::vector<Matrix6d> prior_S;
 };
@@ -88,10 +94,37 @@ Indexed validate(const BaProblem& problem, const BaOptions& options) {
     if (!o.xy.allFinite()) fail(item, "xy is not finite");
     if (!(o.sigma > 0) || !std::isfinite(o.sigma)) fail(item, "sigma must be finite and > 0");
   }
+  for (std::size_t i = 0; i < problem.gnss_biases.size(); ++i) {
+    const auto item = item_name("gnss_biases", i);
+    if (!problem.gnss_biases[i].b_W.allFinite()) fail(item, "b_W is not finite");
+    if (!ix.bias.emplace(problem.gnss_biases[i].id, i).second) {
+      fail(item, "bias id " + std::to_string(problem.gnss_biases[i].id) + " repeated");
+    }
+  }
+  const auto find_bias = [&](std::uint64_t id, const std::string& item) {
+    if (!ix.bias.count(id)) fail(item, "unknown bias " + std::to_string(id));
+  };
+  for (std::size_t i = 0; i < problem.gnss_bias_links.size(); ++i) {
+    const auto& l = problem.gnss_bias_links[i];
+    const auto item = item_name("gnss_bias_links", i);
+    find_bias(l.bias_a, item);
+    find_bias(l.bias_b, item);
+    if (l.bias_a == l.bias_b) fail(item, "bias_a == bias_b");
+    if (!(l.phi > 0 && l.phi <= 1)) fail(item, "phi must be in (0, 1]");
+    ix.link_S.push_back(whitening<3>(l.covariance, item));
+  }
+  for (std::size_t i = 0; i < problem.gnss_bias_priors.size(); ++i) {
+    const auto& p = problem.gnss_bias_priors[i];
+    const auto item = item_name("gnss_bias_priors", i);
+    find_bias(p.bias_id, item);
+    if (!p.b_prior_W.allFinite()) fail(item, "b_prior_W is not finite");
+    ix.bias_prior_S.push_back(whitening<3>(p.covariance, item));
+  }
   for (std::size_t i = 0; i < problem.gnss_anchors.size(); ++i) {
     const auto& a = problem.gnss_anchors[i];
     const auto item = item_name("gnss_anchors", i);
     find_keyframe(ix, a.keyframe_id, item);
+    if (a.bias_id) find_bias(*a.bias_id, item);
     if (!a.p_W_antenna.allFinite() || !a.p_C_antenna.allFinite()) {
       fail(item, "antenna position is not finite");
     }
@@ -155,6 +188,7 @@ BaReport bundle_adjust(BaProblem& problem, const BaOptions& options) {
 
   auto q_block = [&](std::size_t k) { return problem.keyframes[k].T_W_C.q.coeffs().data(); };
   auto p_block = [&](std::size_t k) { return problem.keyframes[k].T_W_C.p.data(); };
+  auto b_block = [&](std::size_t i) { return problem.gnss_biases[i].b_W.data(); };
 
   BaReport report;
   std::vector<bool> excluded(problem.observations.size(), false);
@@ -173,9 +207,27 @@ BaReport bundle_adjust(BaProblem& problem, const BaOptions& options) {
   for (std::size_t i = 0; i < problem.gnss_anchors.size(); ++i) {
     const auto& a = problem.gnss_anchors[i];
     const std::size_t k = ix.keyframe.at(a.keyframe_id);
+    if (a.bias_id) {
+      ceres_problem.AddResidualBlock(
+          residuals::GnssBiasedAnchorError::create(a.p_W_antenna, a.p_C_antenna, ix.gnss_S[i]),
+          cauchy, q_block(k), p_block(k), b_block(ix.bias.at(*a.bias_id)));
+    } else {
+      ceres_problem.AddResidualBlock(
+          residuals::GnssAnchorError::create(a.p_W_antenna, a.p_C_antenna, ix.gnss_S[i]), cauchy,
+          q_block(k), p_block(k));
+    }
+  }
+  for (std::size_t i = 0; i < problem.gnss_bias_links.size(); ++i) {
+    const auto& l = problem.gnss_bias_links[i];
     ceres_problem.AddResidualBlock(
-        residuals::GnssAnchorError::create(a.p_W_antenna, a.p_C_antenna, ix.gnss_S[i]), cauchy,
-        q_block(k), p_block(k));
+        residuals::GnssBiasGaussMarkovError::create(l.phi, ix.link_S[i]), nullptr,
+        b_block(ix.bias.at(l.bias_a)), b_block(ix.bias.at(l.bias_b)));
+  }
+  for (std::size_t i = 0; i < problem.gnss_bias_priors.size(); ++i) {
+    const auto& p = problem.gnss_bias_priors[i];
+    ceres_problem.AddResidualBlock(
+        residuals::GnssBiasPriorError::create(p.b_prior_W, ix.bias_prior_S[i]), nullptr,
+        b_block(ix.bias.at(p.bias_id)));
   }
   for (std::size_t i = 0; i < problem.relative_poses.size(); ++i) {
     const auto& r = problem.relative_poses[i];
@@ -211,6 +263,11 @@ BaReport bundle_adjust(BaProblem& problem, const BaOptions& options) {
     }
   }
   if (!manifold_used) delete quaternion_manifold;
+  for (auto& b : problem.gnss_biases) {
+    if (b.fixed && ceres_problem.HasParameterBlock(b.b_W.data())) {
+      ceres_problem.SetParameterBlockConstant(b.b_W.data());
+    }
+  }
   for (auto& pt : problem.points) {
     if (pt.fixed && ceres_problem.HasParameterBlock(pt.p_W.data())) {
       ceres_problem.SetParameterBlockConstant(pt.p_W.data());

@@ -18,7 +18,9 @@ geoposed_test(slam_system_tests SOURCES visual_slam_test.cpp keyframe_policy_tes
 # slam-ba: the residuals (one test file each) and bundle_adjust().
 geoposed_test(slam_ba_tests
   SOURCES reprojection_error_test.cpp gnss_anchor_error_test.cpp relative_pose_error_test.cpp
-          pose_prior_error_test.cpp bundle_adjuster_test.cpp
+          pose_prior_error_test.cpp gnss_biased_anchor_error_test.cpp
+          gnss_bias_gauss_markov_error_test.cpp gnss_bias_prior_error_test.cpp
+          bundle_adjuster_test.cpp gnss_bias_ba_test.cpp
   LIBS geoposed::slam Ceres::ceres)
 
 # slam-loop: keyframe descriptors and LoopCloser on a synthetic map with a loop.

@@ -6,6 +6,7 @@
 #include <ceres/manifold.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <vector>

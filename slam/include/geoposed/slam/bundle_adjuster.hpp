@@ -46,12 +46,44 @@ struct BaObservation {
 
 /// A GNSS fix as an anchor of keyframe `keyframe_id`: the antenna, at `p_C_antenna` in
 /// the camera frame (the lever arm p_imu_antenna carried through T_C_B), was at
-/// `p_W_antenna` with covariance `cov_W` (the fix's, from GST or DOPs). Robust loss.
+/// `p_W_antenna` with covariance `cov_W`. Robust loss.
+/// Without `bias_id` the fix's error is taken as independent of every other fix's and
+/// `cov_W` is its whole covariance (from GST or DOPs). With `bias_id` the fix is
+/// `p_W_antenna = antenna + b + white noise`, b the GNSS bias `bias_id` (BaGnssBias), and
+/// `cov_W` is the covariance of the white part only.
 struct BaGnssAnchor {
   std::uint64_t keyframe_id = 0;
   Eigen::Vector3d p_W_antenna = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_C_antenna = Eigen::Vector3d::Zero();
   Eigen::Matrix3d cov_W = Eigen::Matrix3d::Identity();
+  std::optional<std::uint64_t> bias_id;
+};
+
+/// A GNSS bias state to adjust: the receiver's time-correlated error b_W (W, metres) at
+/// one fix (VisualSlam: one per anchored keyframe, with the keyframe's id). Fixed: the
+/// sliding window's boundary (an older keyframe's bias, held as its poses are).
+struct BaGnssBias {
+  std::uint64_t id = 0;
+  Eigen::Vector3d b_W = Eigen::Vector3d::Zero();
+  bool fixed = false;
+};
+
+/// First-order Gauss-Markov link between two biases: b_b = phi b_a + w, phi =
+/// exp(-dt/tau), w ~ N(0, covariance) with covariance = (1 - phi^2) Sigma_b (Sigma_b the
+/// stationary bias covariance). gnss_bias_gauss_markov_error.hpp.
+struct BaGnssBiasLink {
+  std::uint64_t bias_a = 0;
+  std::uint64_t bias_b = 0;
+  double phi = 1.0;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+};
+
+/// Prior b_W ~ N(b_prior_W, covariance) on one bias: the first of a chain (mean 0,
+/// Sigma_b). It fixes the direction in which the map and every bias move together.
+struct BaGnssBiasPrior {
+  std::uint64_t bias_id = 0;
+  Eigen::Vector3d b_prior_W = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
 };
 
 /// The motion between two keyframes as the fused IMU track saw it: T_Ca_Cb, with the
@@ -78,6 +110,9 @@ struct BaProblem {
   std::vector<BaGnssAnchor> gnss_anchors;
   std::vector<BaRelativePose> relative_poses;
   std::vector<BaPosePrior> pose_priors;
+  std::vector<BaGnssBias> gnss_biases;
+  std::vector<BaGnssBiasLink> gnss_bias_links;
+  std::vector<BaGnssBiasPrior> gnss_bias_priors;
 };
 
 struct BaOptions {
@@ -114,11 +149,14 @@ struct BaReport {
 
 /// Adjusts the non-fixed keyframes and points of `problem` in place (quaternions are
 /// normalised on the way). Keyframes and points no residual touches are left as they
-/// are. The gauge is the caller's: fix keyframes, or give GNSS anchors / pose priors.
+/// are; so are biases. The gauge is the caller's: fix keyframes, or give GNSS anchors /
+/// pose priors. With biased anchors the map's translation and the biases are observable
+/// only together (their sum): a bias prior, a fixed bias or a position prior must fix it.
 /// Throws std::invalid_argument naming the item (e.g. "observations[3]") when an
 /// observation or prior names an unknown keyframe/point, an id is repeated, a value is
 /// not finite, a sigma is not positive or a covariance is not symmetric positive
-/// definite, or an option is out of range; `problem` is then unchanged.
+/// definite, a bias link's phi is not in (0, 1], or an option is out of range;
+/// `problem` is then unchanged.
 BaReport bundle_adjust(BaProblem& problem, const BaOptions& options = {});
 
 }  // namespace geoposed::slam
