@@ -104,11 +104,65 @@ void VisualSlam::attach_gnss_anchors() {
           (!best || dt < std::abs(best->t_ns - kf.t_ns)))
         best = &f;
     }
-    if (best)
-      kf.anchor = BaGnssAnchor{.keyframe_id = id,
-                               .p_W_antenna = best->p_W_antenna,
-                               .p_C_antenna = p_C_antenna_,
-                               .cov_W = best->cov_W};
+    if (!best) continue;
+    kf.anchor = BaGnssAnchor{.keyframe_id = id,
+                             .p_W_antenna = best->p_W_antenna,
+                             .p_C_antenna = p_C_antenna_,
+                             .cov_W = best->cov_W,
+                             .bias_id = std::nullopt};
+    // The bias starts where the Gauss-Markov process predicts it from the latest
+    // earlier bias (0, the prior's mean, for the first).
+    kf.gnss_bias_W = Eigen::Vector3d::Zero();
+    const auto& kfs = map_.keyframes();
+    for (auto it = kfs.find(id); it != kfs.begin();) {
+      --it;
+      if (!it->second.gnss_bias_W) continue;
+      *kf.gnss_bias_W = gnss_bias_phi(it->second.t_ns, kf.t_ns) * *it->second.gnss_bias_W;
+      break;
+    }
+  }
+}
+
+double VisualSlam::gnss_bias_phi(TimestampNs t_a, TimestampNs t_b) const {
+  return std::exp(-std::abs(to_seconds(t_b - t_a)) / config_.gnss_bias_tau_s);
+}
+
+void VisualSlam::add_gnss_bias_chain(const std::set<std::uint64_t>& free_ids,
+                                     BaProblem& problem) const {
+  const auto& kfs = map_.keyframes();
+  const double w2 = config_.gnss_white_share * config_.gnss_white_share;
+  // The chain's boundary: the newest bias older than the window, held fixed as the
+  // keyframes before the window are, and linked to the window's first bias, so the
+  // window keeps what the older fixes said about the bias.
+  std::optional<std::uint64_t> previous;
+  if (!free_ids.empty()) {
+    for (auto it = kfs.find(*free_ids.begin()); it != kfs.begin();) {
+      --it;
+      if (!it->second.gnss_bias_W) continue;
+      previous = it->first;
+      problem.gnss_biases.push_back(
+          BaGnssBias{.id = it->first, .b_W = *it->second.gnss_bias_W, .fixed = true});
+      break;
+    }
+  }
+  for (std::uint64_t k : free_ids) {
+    const Keyframe& kf = kfs.at(k);
+    if (!kf.anchor || !kf.gnss_bias_W) continue;
+    BaGnssAnchor anchor = *kf.anchor;
+    anchor.cov_W = w2 * kf.anchor->cov_W;
+    anchor.bias_id = k;
+    problem.gnss_anchors.push_back(anchor);
+    problem.gnss_biases.push_back(BaGnssBias{.id = k, .b_W = *kf.gnss_bias_W, .fixed = false});
+    const Eigen::Matrix3d Sigma_b = (1.0 - w2) * kf.anchor->cov_W;
+    if (previous) {
+      const double phi = gnss_bias_phi(kfs.at(*previous).t_ns, kf.t_ns);
+      problem.gnss_bias_links.push_back(BaGnssBiasLink{
+          .bias_a = *previous, .bias_b = k, .phi = phi, .covariance = (1.0 - phi * phi) * Sigma_b});
+    } else {
+      problem.gnss_bias_priors.push_back(BaGnssBiasPrior{
+          .bias_id = k, .b_prior_W = Eigen::Vector3d::Zero(), .covariance = Sigma_b});
+    }
+    previous = k;
   }
 }
 
@@ -580,10 +634,21 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
   std::optional<std::uint64_t> previous = before;
   for (std::uint64_t k : free_ids) {
     const Keyframe& kf = kfs.at(k);
-    if (kf.has_prior)
-      problem.pose_priors.push_back(BaPosePrior{
-          .keyframe_id = k, .T_W_C = kf.T_W_C_prior, .covariance = kf.prior_covariance});
-    if (kf.anchor) problem.gnss_anchors.push_back(*kf.anchor);
+    if (kf.has_prior) {
+      Matrix6d cov = kf.prior_covariance;
+      const auto it = kfs.find(k);
+      if (config_.pose_prior_position_correlation_s > 0 && it != kfs.begin()) {
+        // D cov D, D = diag(sqrt(f) I, I): the position part f times (PSD kept).
+        const double dt = std::max(to_seconds(kf.t_ns - std::prev(it)->second.t_ns), 1e-3);
+        const double f = std::max(1.0, config_.pose_prior_position_correlation_s / dt);
+        cov.topLeftCorner<3, 3>() *= f;
+        cov.topRightCorner<3, 3>() *= std::sqrt(f);
+        cov.bottomLeftCorner<3, 3>() *= std::sqrt(f);
+      }
+      problem.pose_priors.push_back(
+          BaPosePrior{.keyframe_id = k, .T_W_C = kf.T_W_C_prior, .covariance = cov});
+    }
+    if (kf.anchor && !config_.gnss_bias) problem.gnss_anchors.push_back(*kf.anchor);
     if (kf.loop_prior) problem.pose_priors.push_back(*kf.loop_prior);
     if (previous && kf.has_prior && kfs.at(*previous).has_prior) {
       const Keyframe& a = kfs.at(*previous);
@@ -601,6 +666,7 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
     }
     previous = k;
   }
+  if (config_.gnss_bias) add_gnss_bias_chain(free_ids, problem);
 
   BaOptions opts = options;
   opts.outlier_sigmas = config_.cull_error_px / config_.pixel_sigma;
@@ -608,6 +674,8 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
 
   for (const BaKeyframe& k : problem.keyframes)
     if (!k.fixed) map_.keyframe(k.id).T_W_C = k.T_W_C;
+  for (const BaGnssBias& b : problem.gnss_biases)
+    if (!b.fixed) map_.keyframe(b.id).gnss_bias_W = b.b_W;
   std::map<std::uint64_t, Eigen::Vector3d> moved;
   for (const BaPoint& p : problem.points) moved.emplace(p.id, p.p_W);
   for (const auto& [pid, p_W] : moved)

@@ -32,6 +32,9 @@ struct Keyframe {
   /// when the keyframe has none.
   DescriptorMap descriptors;
   std::optional<BaGnssAnchor> anchor;  ///< a GNSS fix at (about) t_ns, once it arrived
+  /// The GNSS receiver's correlated error at that fix (W), estimated with the map when
+  /// VisualSlamConfig::gnss_bias is on; set together with `anchor`.
+  std::optional<Eigen::Vector3d> gnss_bias_W;
   /// A loop closed against a retired map: this keyframe's pose there (loop_closer.hpp).
   std::optional<BaPosePrior> loop_prior;
   std::uint32_t revision = 0;

@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <set>
 #include <optional>
 #include <opencv2/core/mat.hpp>
 #include <vector>
@@ -167,6 +168,11 @@ class VisualSlam {
   void bundle_adjust_window(int window, const BaOptions& options,
                             std::vector<KeyframeUpdate>& updates);
   void attach_gnss_anchors();
+  /// exp(-|t_b - t_a| / tau): the Gauss-Markov bias's correlation between two times.
+  double gnss_bias_phi(TimestampNs t_a, TimestampNs t_b) const;
+  /// The biased anchors, bias states, Gauss-Markov links and first-bias prior of the
+  /// free keyframes (with the newest older bias as the fixed boundary).
+  void add_gnss_bias_chain(const std::set<std::uint64_t>& free_ids, BaProblem& problem) const;
   Eigen::Matrix<double, 6, 6> prior_covariance(const PoseEstimate& prior) const;
   bool passes_gate(const Pose& T_W_C, const PoseEstimate& prior) const;
   RansacConfig ransac() const;

@@ -58,6 +58,24 @@ struct VisualSlamConfig {
   int local_window = 8;  ///< keyframes adjusted by local BA; older ones are fixed
   /// A GNSS fix anchors a keyframe when it is at most this far from the keyframe's time.
   DurationNs gnss_anchor_max_dt_ns = 50'000'000;
+  /// GNSS error model of the anchors (docs/slam.md, "GNSS bias"). On: each anchored
+  /// keyframe has a bias b_k, the fix is antenna + b_k + white noise, and consecutive
+  /// biases are linked as a first-order Gauss-Markov process (correlation time
+  /// gnss_bias_tau_s); the first bias of a map has the prior N(0, Sigma_b). The fix's
+  /// covariance (GST or DOPs: the receiver's total error) is split into a white part,
+  /// gnss_white_share^2 of it, and the bias's stationary part, the rest. Off: every fix
+  /// is an independent anchor with its whole covariance.
+  bool gnss_bias = true;
+  double gnss_bias_tau_s = 40.0;  ///< the filter's gnss.error_correlation_s
+  double gnss_white_share = 0.3;  ///< sigma of the white part / the fix's sigma
+  /// The position part of the filter's absolute pose priors is time-correlated (the
+  /// filter's position is made of the same GNSS fixes the anchors are, with the same
+  /// slowly wandering error), so one per keyframe would count it many times over as
+  /// independent. As the filter does with GNSS fixes (fusion's gnss.error_correlation_s),
+  /// each keyframe's position prior after a map's first is de-weighted by
+  /// max(1, pose_prior_position_correlation_s / dt), dt the time since the previous
+  /// keyframe: about one prior's worth per correlation time. 0: no de-weighting.
+  double pose_prior_position_correlation_s = 40.0;
   /// Points whose reprojection error after BA exceeds this [px] lose that observation.
   double cull_error_px = 3.0;
 
