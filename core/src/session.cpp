@@ -190,6 +190,8 @@ void read_session_yaml(SessionLayout& layout, const fs::path& path) {
     MagCalibration m;
     if (n.IsMap() && n["declination_deg"])
       m.declination_deg = f.number(n["declination_deg"], "mag0.declination_deg", -180, 180);
+    if (n.IsMap() && n["hard_iron_sigma_uT"])
+      m.hard_iron_sigma_uT = f.number(n["hard_iron_sigma_uT"], "mag0.hard_iron_sigma_uT", 1e-3, 1e3);
     cal.mag0 = m;
   }
 

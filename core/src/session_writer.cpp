@@ -70,9 +70,12 @@ std::string session_yaml(const SessionMetadata& m) {
   }
   if (c.mag0) {
     y += "mag0:";
-    y += c.mag0->declination_deg
-             ? fmt::format("\n  declination_deg: {}\n", *c.mag0->declination_deg)
-             : std::string(" {}\n");
+    std::string keys;
+    if (c.mag0->declination_deg)
+      keys += fmt::format("\n  declination_deg: {}", *c.mag0->declination_deg);
+    if (c.mag0->hard_iron_sigma_uT)
+      keys += fmt::format("\n  hard_iron_sigma_uT: {}", *c.mag0->hard_iron_sigma_uT);
+    y += keys.empty() ? std::string(" {}\n") : keys + "\n";
   }
   return y;
 }

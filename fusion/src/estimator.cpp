@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <string_view>
 
 #include "geoposed/fusion/chi_square.hpp"
 #include "geoposed/fusion/gnss_position_update.hpp"
@@ -26,6 +27,15 @@ double yaw_variance(const FilterState& st) {
   return u.dot(st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) * u);
 }
 
+/// The gain projection of an unaligned start (FilterAux::yaw_held): every error but the
+/// yaw (the body-frame rotation about world up) is corrected.
+ErrorCovariance yaw_held_projection(const NominalState& x) {
+  ErrorCovariance Pi = ErrorCovariance::Identity();
+  const Eigen::Vector3d u = x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
+  Pi.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) -= u * u.transpose();
+  return Pi;
+}
+
 /// The initialiser's roll/pitch sigma for a moving start or one from the GSF is this times
 /// InitialSigmas::roll_pitch_rad (the mean specific force holds walking accelerations).
 constexpr double kMovingTiltSigmaFactor = 3.0;
@@ -45,15 +55,31 @@ constexpr double kMovingTiltSigmaFactor = 3.0;
 /// uncorrelateQuatFromOtherStates); the gyro and accelerometer biases get at least their
 /// initial sigmas and velocity and position the reset's (PX4 resets both to GNSS), each
 /// uncorrelated. The means stay: they are the best guess there is.
+///
+/// An alignment (the yaw of an unaligned start: `alignment`) is not a failure: the yaw was
+/// held out of the updates (FilterAux::yaw_held), so the tilt, velocity and biases were
+/// learned independently of it (the filter integrates its own attitude: a yaw offset does
+/// not change which body directions are horizontal, and the biases are body-frame
+/// quantities). It only rotates the error state into the new body frame,
+/// G = Pi Rot(u, -d) on the orientation block (P <- G P G^T: the tilt keeps its variance
+/// and correlations, the yaw component is dropped), and gives the yaw the GSF's variance.
 void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, const YawResetTuning& c,
-               const InitialSigmas& init) {
+               const InitialSigmas& init, bool alignment) {
   const double d = wrap_angle(yaw_rad - yaw_of(st.x.q_WB));
   const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
   st.x.q_WB = (Eigen::AngleAxisd(d, Eigen::Vector3d::UnitZ()) * st.x.q_WB).normalized();
-  // The world-frame tilt error is unchanged by the rotation about W's up, so the current
-  // tilt covariance in the new body frame is Pi Rot(-d u) P_theta Rot(-d u)^T Pi.
   const Eigen::Matrix3d Pi = Eigen::Matrix3d::Identity() - u * u.transpose();
   const Eigen::Matrix3d M = Pi * Eigen::AngleAxisd(-d, u).toRotationMatrix();
+  if (alignment) {
+    ErrorCovariance G = ErrorCovariance::Identity();
+    G.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) = M;
+    st.P = (G * st.P * G.transpose()).eval();
+    st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) += sigma_rad * sigma_rad * u * u.transpose();
+    symmetrize(st.P);
+    return;
+  }
+  // The world-frame tilt error is unchanged by the rotation about W's up, so the current
+  // tilt covariance in the new body frame is Pi Rot(-d u) P_theta Rot(-d u)^T Pi.
   const Eigen::Matrix3d P_tilt =
       M * st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) * M.transpose();
   const double tilt_var =
@@ -120,7 +146,16 @@ Estimator::Estimator(const EstimatorConfig& config)
       initializer_(initializer_config(config)),
       history_(history_capacity(config)),
       mag_cal_(config.mag.calibration) {
-  if (config_.mag.stored_calibration) mag_cal_.set_prior(*config_.mag.stored_calibration);
+  if (config_.mag.stored_calibration) {
+    mag_cal_.set_prior(*config_.mag.stored_calibration);
+  } else if (config_.mag.hard_iron_sigma_uT && *config_.mag.hard_iron_sigma_uT > 0.0) {
+    // A sensor that says it is calibrated: b = 0 within that sigma, converged.
+    MagCalibration declared;
+    declared.hard_iron_cov =
+        Eigen::Matrix3d::Identity() * std::pow(*config_.mag.hard_iron_sigma_uT, 2);
+    declared.converged = true;
+    mag_cal_.set_prior(declared);
+  }
   queue_.reserve(config_.max_pending + 256);
   for (int dof = 1; dof <= 6; ++dof) {
     gate_gnss_pos_[dof] = gate(config_.gating.gnss_position, dof);
@@ -171,9 +206,10 @@ void Estimator::add_imu(const ImuSample& s) {
   if (!imu_sane(s)) return;
   ++counters_.imu_used;
   const bool at_rest = detector_.add(s);
-  if (!initialised()) {
+  if (!running()) {
     last_imu_ = s;
     if (std::optional<FilterState> st = initializer_.try_initialise(s, detector_)) {
+      yaw_aligned_ = initializer_.aligned();
       start(*st, s);
       init_method_ = initializer_.method();
       if (!field_norm_uT_) field_norm_uT_ = initializer_.field_norm_uT();
@@ -192,7 +228,11 @@ void Estimator::add_imu(const ImuSample& s) {
   advance(s, zupt);
   last_imu_ = s;
   initializer_.add_imu_after_init(s);
-  check_yaw_reset();
+  if (yaw_aligned_) {
+    check_yaw_reset();
+  } else {
+    check_yaw_alignment();
+  }
   prune();
 }
 
@@ -240,8 +280,35 @@ void Estimator::check_yaw_reset() {
   }
   Queued q;
   q.t_ns = st.x.t_ns;
-  q.m = YawReset{yaw_g, sigma_gsf};
+  q.m = YawReset{yaw_g, sigma_gsf, false};
   enqueue(std::move(q));
+}
+
+void Estimator::check_yaw_alignment() {
+  // An unaligned start (InitializerConfig::start_unaligned, FilterAux::yaw_held): aligned
+  // once a source knows the yaw: the calibrated magnetometer (its heading updates bring the
+  // filter's yaw sigma below the GSF's threshold; apply()) or the GSF, once confident: its
+  // yaw replaces the filter's, as a reset that is no failure and not counted.
+  const bool via_start = init_method_ == std::string_view("static-unaligned") ||
+                         init_method_ == std::string_view("static-unaligned+mag");
+  if (!history_.back().aux.yaw_held) {
+    yaw_aligned_ = true;
+    init_method_ = via_start ? "static-unaligned+mag" : "moving-unaligned+mag";
+    return;
+  }
+  const YawGsf& gsf = initializer_.gsf();
+  if (!gsf.started() || gsf.updates() == gsf_updates_checked_) return;
+  gsf_updates_checked_ = gsf.updates();
+  if (gsf.updates() < config_.yaw_reset.min_gsf_updates ||
+      !(gsf.yaw_sigma() < config_.init.gsf_max_sigma_rad))
+    return;
+  Queued q;
+  q.t_ns = history_.back().state.x.t_ns;
+  q.m = YawReset{yaw_of(gsf.q_WB()), std::max(gsf.yaw_sigma(), config_.init.sigmas.yaw_gsf_min_rad),
+                 true};
+  enqueue(std::move(q));
+  yaw_aligned_ = !history_.back().aux.yaw_held;
+  if (yaw_aligned_) init_method_ = via_start ? "static-unaligned+gsf" : "moving-unaligned+gsf";
 }
 
 void Estimator::add_gnss(const GnssFix& fix) {
@@ -257,7 +324,7 @@ void Estimator::add_gnss(const GnssFix& fix) {
 void Estimator::add_gnss(const GnssMeasurement& m) {
   if (m.magnetic_variation_rad) gnss_declination_rad_ = m.magnetic_variation_rad;
   initializer_.add_gnss(m);  // before and after initialisation: the yaw GSF
-  if (!initialised()) {
+  if (!running()) {
     ++counters_.measurements_before_init;
     return;
   }
@@ -281,7 +348,7 @@ void Estimator::add_mag(const MagSample& m) {
   }
   if (!config_.mag.enabled) return;
   const bool calibrating = config_.mag.calibrate;
-  if (!initialised()) {
+  if (!running()) {
     // The calibration runs before the filter does, its tilt from the mean specific force
     // (the detector's window; walking accelerations make it uncertain to ~0.1 rad).
     if (calibrating && detector_.mean_accel().norm() > 1.0 &&
@@ -341,7 +408,7 @@ void Estimator::add_mag(const MagSample& m) {
 }
 
 void Estimator::add_pose(const PoseMeasurement& m) {
-  if (!initialised()) {
+  if (!running()) {
     ++counters_.measurements_before_init;
     return;
   }
@@ -355,6 +422,7 @@ void Estimator::initialise(const FilterState& state, const ImuSample& imu) {
   ImuSample s = imu;
   s.t_ns = state.x.t_ns;
   last_imu_ = s;
+  yaw_aligned_ = true;
   start(state, s);
   initializer_.set_gsf_tilt(state.x.q_WB);
   init_method_ = "explicit";
@@ -367,6 +435,7 @@ void Estimator::start(const FilterState& st, const ImuSample& imu) {
   e.state = st;
   e.state.x.t_ns = imu.t_ns;
   e.aux = FilterAux{};
+  e.aux.yaw_held = !yaw_aligned_;
   e.zupt = false;
   e.zupt_outcome = e.zero_rate_outcome = Outcome::kNone;
   queue_.clear();
@@ -471,13 +540,16 @@ void Estimator::process_interval(FilterState& st, FilterAux& aux, const ImuSampl
     cur = next;
   }
   if (entry != nullptr && entry->zupt && end == imu1.t_ns) {
+    const ErrorCovariance Pi_held = aux.yaw_held ? yaw_held_projection(st.x) : ErrorCovariance();
+    const ErrorCovariance* held = aux.yaw_held ? &Pi_held : nullptr;
     const auto zv = linearize_zero_velocity(st.x, config_.zupt.sigma_v_mps);
-    set_outcome(entry->zupt_outcome, to_outcome(ekf_update(st.x, st.P, zv, gate_zupt_)),
+    set_outcome(entry->zupt_outcome, to_outcome(ekf_update(st.x, st.P, zv, gate_zupt_, held)),
                 counters_.zupt, record);
     if (config_.zupt.zero_rate) {
       const auto zr = linearize_zero_rate(st.x, imu1.w_B, zero_rate_sigma_);
-      set_outcome(entry->zero_rate_outcome, to_outcome(ekf_update(st.x, st.P, zr, gate_zupt_)),
-                  counters_.zero_rate, record);
+      set_outcome(entry->zero_rate_outcome,
+                  to_outcome(ekf_update(st.x, st.P, zr, gate_zupt_, held)), counters_.zero_rate,
+                  record);
     }
   }
 }
@@ -535,6 +607,8 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     }
     aux.last_gnss_t_ns = q.t_ns;
     UpdateOutcome u;
+    const ErrorCovariance Pi_held = aux.yaw_held ? yaw_held_projection(st.x) : ErrorCovariance();
+    const ErrorCovariance* held = aux.yaw_held ? &Pi_held : nullptr;
     // Forcing after repeated rejections means the state, not the fix, is in doubt: the
     // position variance is first widened by the squared residual so that the fix can
     // move the estimate (the covariance stays honest about the jump).
@@ -546,11 +620,11 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     if (pos.horizontal_only) {
       auto lin = linearize_gnss_position_horizontal(st.x, config_.p_BA, pos);
       widen(lin);
-      u = ekf_update(st.x, st.P, lin, force ? 0.0 : gate_gnss_pos_[2]);
+      u = ekf_update(st.x, st.P, lin, force ? 0.0 : gate_gnss_pos_[2], held);
     } else {
       auto lin = linearize_gnss_position(st.x, config_.p_BA, pos);
       widen(lin);
-      u = ekf_update(st.x, st.P, lin, force ? 0.0 : gate_gnss_pos_[3]);
+      u = ekf_update(st.x, st.P, lin, force ? 0.0 : gate_gnss_pos_[3], held);
     }
     Outcome o = to_outcome(u);
     if (o == Outcome::kGated) {
@@ -566,10 +640,10 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
       if (v.horizontal_only) {
         uv = ekf_update(st.x, st.P,
                         linearize_gnss_velocity_horizontal(st.x, config_.p_BA, imu_now.w_B, v),
-                        gate_gnss_vel_[2]);
+                        gate_gnss_vel_[2], held);
       } else {
         uv = ekf_update(st.x, st.P, linearize_gnss_velocity(st.x, config_.p_BA, imu_now.w_B, v),
-                        gate_gnss_vel_[3]);
+                        gate_gnss_vel_[3], held);
       }
       set_outcome(q.out2, to_outcome(uv), counters_.gnss_velocity, record);
     }
@@ -600,10 +674,13 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
         q.out1,
         to_outcome(ekf_update(st.x, st.P, *lin, gate_mag_, config_.mag.yaw_only ? &Pi : nullptr)),
         counters_.mag_heading, record);
+    if (aux.yaw_held && std::sqrt(std::max(yaw_variance(st), 0.0)) < config_.init.gsf_max_sigma_rad)
+      aux.yaw_held = false;  // aligned by the calibrated heading
     return;
   }
   if (const auto* y = std::get_if<YawReset>(&q.m)) {
-    reset_yaw(st, y->yaw_rad, y->sigma_rad, config_.yaw_reset, config_.init.sigmas);
+    reset_yaw(st, y->yaw_rad, y->sigma_rad, config_.yaw_reset, config_.init.sigmas, y->alignment);
+    if (y->alignment) aux.yaw_held = false;
     return;
   }
   if (const auto* p = std::get_if<PoseMeasurement>(&q.m)) {
@@ -623,7 +700,7 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
 // Queries
 
 std::optional<FilterState> Estimator::state_at(TimestampNs t, double max_extrapolation_s) const {
-  if (!initialised()) return std::nullopt;
+  if (!running()) return std::nullopt;
   const HistoryEntry& last = history_.back();
   if (t == last.imu.t_ns) return last.state;
   if (t > last.imu.t_ns) {

@@ -16,6 +16,7 @@ EstimatorConfig EstimatorConfig::from_calibration(const SessionCalibration& cali
   if (calibration.mag0 && calibration.mag0->declination_deg) {
     c.declination_rad = *calibration.mag0->declination_deg * std::numbers::pi / 180.0;
   }
+  if (calibration.mag0) c.mag.hard_iron_sigma_uT = calibration.mag0->hard_iron_sigma_uT;
   return c;
 }
 

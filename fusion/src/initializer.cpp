@@ -1,5 +1,6 @@
 #include "geoposed/fusion/initializer.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace geoposed::fusion {
@@ -14,6 +15,13 @@ Eigen::Quaterniond attitude_from_gravity(const Eigen::Vector3d& f_B, double yaw_
           Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
       .normalized();
 }
+
+namespace {
+double yaw_of_q(const Eigen::Quaterniond& q_WB) {
+  const Eigen::Matrix3d R = q_WB.toRotationMatrix();
+  return std::atan2(R(1, 0), R(0, 0));
+}
+}  // namespace
 
 // A rotation by psi about up turns azimuths clockwise-from-north by -psi.
 double yaw_from_magnetometer(const Eigen::Quaterniond& q_rp, const Eigen::Vector3d& m_B,
@@ -58,13 +66,15 @@ std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
   const bool moving = fix.velocity && speed >= config_.moving_min_speed_mps;
   const bool gsf_ready = gsf_.started() && gsf_.yaw_sigma() < config_.gsf_max_sigma_rad;
 
-  enum class YawSource { kMag, kGsf, kCourse } source;
+  enum class YawSource { kMag, kGsf, kCourse, kUnaligned } source;
   if (have_mag && (at_rest || moving)) {
     source = YawSource::kMag;
   } else if (gsf_ready && (at_rest || fix.velocity)) {
     source = YawSource::kGsf;
   } else if (config_.assume_forward && moving) {
     source = YawSource::kCourse;
+  } else if (config_.start_unaligned && (at_rest || fix.velocity)) {
+    source = YawSource::kUnaligned;
   } else {
     return std::nullopt;
   }
@@ -98,7 +108,21 @@ std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
       method_ = "moving-course";
       break;
     }
+    case YawSource::kUnaligned: {
+      constexpr double kUniformSigma = 1.8137993642342178;  // pi / sqrt(3)
+      if (gsf_.started()) {
+        q_WB = Eigen::AngleAxisd(yaw_of_q(gsf_.q_WB()), Eigen::Vector3d::UnitZ()) * q_rp;
+        sigma_yaw = std::clamp(gsf_.yaw_sigma(), config_.gsf_max_sigma_rad, kUniformSigma);
+      } else {
+        q_WB = q_rp;
+        sigma_yaw = kUniformSigma;
+      }
+      method_ = at_rest ? "static-unaligned" : "moving-unaligned";
+      aligned_ = false;
+      break;
+    }
   }
+  if (source != YawSource::kUnaligned) aligned_ = true;
   FilterState st;
   st.x.t_ns = s.t_ns;
   st.x.q_WB = q_WB.normalized();
@@ -129,8 +153,9 @@ std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
                 kG = ErrorIndex::kBg, kA = ErrorIndex::kBa;
   st.P.block<3, 3>(kP, kP) = pos_cov;
   st.P.block<3, 3>(kV, kV) = vel_cov;
-  const double rp =
-      at_rest && source != YawSource::kGsf ? sg.roll_pitch_rad : 3.0 * sg.roll_pitch_rad;
+  const double rp = at_rest && source != YawSource::kGsf && source != YawSource::kUnaligned
+                        ? sg.roll_pitch_rad
+                        : 3.0 * sg.roll_pitch_rad;
   st.P.block<3, 3>(kT, kT) = body_orientation_covariance(
       st.x.q_WB, Eigen::Vector3d(rp * rp, rp * rp, sigma_yaw * sigma_yaw).asDiagonal());
   st.P.block<3, 3>(kG, kG) = Eigen::Matrix3d::Identity() * (sg.gyro_bias * sg.gyro_bias);

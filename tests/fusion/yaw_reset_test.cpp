@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <numbers>
+#include <string>
 
 #include "geoposed/fusion/chi_square.hpp"
 #include "geoposed/fusion/estimator.hpp"
@@ -111,6 +112,47 @@ TEST(YawReset, AfterTheResetTheCovarianceCoversTheTiltAndGyroBiasLearnedUnderThe
   // The GSF's yaw sigma at the reset is ~13 deg: the filter may wander within it, not to
   // the wrong-yaw solution 30 deg away.
   EXPECT_LT(with.max_yaw_error_after_first_reset, 15.0 * std::numbers::pi / 180.0);
+}
+
+
+// An unaligned start (InitializerConfig::start_unaligned): without a magnetometer the
+// filter runs from the first fix with its yaw held (a Schmidt consider state), publishes
+// no orientation (initialised() false) until the GSF is confident, then takes the GSF's
+// yaw. Asserted: it runs from the first seconds; while held, the GNSS updates do not move
+// the yaw (its error changes only by the gyro's drift); it is aligned by the GSF (not
+// counted as a yaw reset) and 10 s later the yaw is within 15 deg.
+TEST(YawReset, AnUnalignedStartHoldsItsYawUntilTheGsfAlignsIt) {
+  const auto [sc, cfg] = testing::magnetometer_free_circle(120.0, 29);
+  Estimator est(cfg);
+  double running_from_s = -1.0, aligned_at_s = -1.0, held_error0 = 0.0, held_drift = 0.0;
+  double max_error_after = 0.0;
+  testing::feed(
+      est, sc, [](std::size_t) { return DurationNs{100'000'000}; },
+      [&](std::size_t k) {
+        if (!est.running()) return;
+        const NominalState& truth = sc.truth[k];
+        const double t = to_seconds(truth.t_ns - sc.truth.front().t_ns);
+        const double e = (truth.q_WB * quat_log(est.state().x.q_WB.conjugate() * truth.q_WB)).z();
+        if (running_from_s < 0.0) {
+          running_from_s = t;
+          held_error0 = e;
+        }
+        if (!est.initialised()) {
+          held_drift = std::max(held_drift, std::fabs(wrap_angle(e - held_error0)));
+          return;
+        }
+        if (aligned_at_s < 0.0) aligned_at_s = t;
+        if (t > aligned_at_s + 10.0) max_error_after = std::max(max_error_after, std::fabs(e));
+      });
+  RecordProperty("running_from_s", std::to_string(running_from_s));
+  RecordProperty("aligned_at_s", std::to_string(aligned_at_s));
+  ASSERT_GE(running_from_s, 0.0);
+  EXPECT_LT(running_from_s, 3.0);
+  ASSERT_GT(aligned_at_s, running_from_s);
+  EXPECT_TRUE(std::string(est.init_method()).ends_with("-unaligned+gsf")) << est.init_method();
+  EXPECT_EQ(est.counters().yaw_resets, 0u);
+  EXPECT_LT(held_drift, 3.0 * std::numbers::pi / 180.0);
+  EXPECT_LT(max_error_after, 15.0 * std::numbers::pi / 180.0);
 }
 
 }  // namespace

@@ -56,6 +56,7 @@ std::vector<DeviceProfile> make_profiles() {
     p.name = "phone";
     p.description = "a phone or tablet: OS-calibrated magnetometer and gyro, chipset NMEA";
     p.hard_iron_uT = {0.0, 2.0};
+    p.declared_hard_iron_sigma_uT = 2.0;  // the OS calibrates it and says so
     p.soft_iron = {0.0, 0.02};
     p.mag_noise_uT = {0.3, 0.6};
     p.mag_transients_per_min = {0.0, 0.0};
@@ -170,6 +171,7 @@ DeviceDraw draw_device(const DeviceProfile& p, std::uint64_t seed, double durati
   d.seed = seed;
   // Magnetometer.
   d.hard_iron_uT = signed_vector(rng, p.hard_iron_uT);
+  d.declared_hard_iron_sigma_uT = p.declared_hard_iron_sigma_uT;  // no draw: the RNG stream is unchanged
   d.soft_iron_level = draw(rng, p.soft_iron);
   const double s = d.soft_iron_level;
   for (int i = 0; i < 3; ++i) d.soft_iron(i, i) = 1.0 + rng.uniform(-s, s);
@@ -224,6 +226,7 @@ DeviceDraw draw_device(const DeviceProfile& p, std::uint64_t seed, double durati
 void apply_device(const DeviceDraw& d, Scenario& s) {
   MagConfig& m = s.mag0;
   m.hard_iron_uT = d.hard_iron_uT;
+  m.declared_hard_iron_sigma_uT = d.declared_hard_iron_sigma_uT;
   m.soft_iron = d.soft_iron;
   m.noise_uT = d.mag_noise_uT;
   m.transients = d.mag_transients;

@@ -437,13 +437,20 @@ void read_mag(const Reader& r, const YAML::Node& n, MagConfig& m) {
   const std::string p = "mag0";
   r.keys(n, p,
          {"enabled", "rate_hz", "declination_deg", "inclination_deg", "intensity_uT",
-          "hard_iron_uT", "soft_iron", "noise_uT", "disturbances"});
+          "hard_iron_uT", "soft_iron", "noise_uT", "disturbances", "hard_iron_sigma_uT"});
   r.get(n, p, "enabled", m.enabled);
   r.get(n, p, "rate_hz", m.rate_hz);
   r.get(n, p, "declination_deg", m.declination_deg);
   r.get(n, p, "inclination_deg", m.inclination_deg);
   r.get(n, p, "intensity_uT", m.intensity_uT);
+  if (n["hard_iron_uT"]) m.declared_hard_iron_sigma_uT.reset();  // raw unless declared
   r.get(n, p, "hard_iron_uT", m.hard_iron_uT);
+  if (n["hard_iron_sigma_uT"]) {
+    double v = 0.0;
+    r.get(n, p, "hard_iron_sigma_uT", v);
+    r.positive(n, p, "hard_iron_sigma_uT", v);
+    m.declared_hard_iron_sigma_uT = v;
+  }
   r.get(n, p, "noise_uT", m.noise_uT);
   r.get(n, p, "disturbances", m.disturbances);
   if (const YAML::Node s = n["soft_iron"]) {

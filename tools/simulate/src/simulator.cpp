@@ -71,7 +71,9 @@ SessionMetadata Simulator::metadata() const {
   }
   m.calibration.imu0 = scenario_.imu0.noise;
   if (scenario_.gnss0.enabled) m.calibration.gnss0 = GnssCalibration{scenario_.gnss0.p_imu_antenna};
-  if (scenario_.mag0.enabled) m.calibration.mag0 = MagCalibration{scenario_.mag0.declination_deg};
+  if (scenario_.mag0.enabled)
+    m.calibration.mag0 = MagCalibration{scenario_.mag0.declination_deg,
+                                        scenario_.mag0.declared_hard_iron_sigma_uT};
   return m;
 }
 

@@ -54,6 +54,10 @@ struct GnssCalibration {
 
 struct MagCalibration {
   std::optional<double> declination_deg;  ///< true north = magnetic north + declination
+  /// The samples are hard-iron calibrated to within this sigma per axis [uT] (key
+  /// `mag0.hard_iron_sigma_uT`, which other readers ignore as an unknown key): the
+  /// filter's online calibration starts converged from it. Absent: raw, or unknown.
+  std::optional<double> hard_iron_sigma_uT;
 };
 
 /// Everything a session knows about its sensors. A block is present when the session

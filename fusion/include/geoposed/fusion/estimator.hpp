@@ -85,8 +85,16 @@ class Estimator {
   /// IMU sample must be at or after x.t_ns. The sample `imu` is the IMU reading at x.t_ns.
   void initialise(const FilterState& state, const ImuSample& imu);
 
-  bool initialised() const { return !history_.empty(); }
-  /// The state at the latest IMU sample. Requires initialised().
+  /// The filter runs and its yaw is aligned: the full pose is valid (what is published).
+  bool initialised() const { return running() && yaw_aligned_; }
+  /// The filter runs (from the first fix, InitializerConfig::start_unaligned), its yaw
+  /// possibly not yet aligned: position, velocity, tilt and biases are being estimated.
+  bool running() const { return !history_.empty(); }
+  /// Whether the yaw has a source: a start from one, or since the alignment (the GSF
+  /// confident, or the calibrated magnetometer's heading brought its sigma below
+  /// gsf_max_sigma_rad).
+  bool yaw_aligned() const { return yaw_aligned_; }
+  /// The state at the latest IMU sample. Requires running().
   const FilterState& state() const { return history_.back().state; }
   /// The state at t within the history (propagated from the entry before t, with the
   /// measurements up to t), or up to max_extrapolation_s past the latest sample (IMU
@@ -102,7 +110,8 @@ class Estimator {
   /// The yaw GSF that runs alongside (the reset's reference), for status and tests.
   const YawGsf& yaw_gsf() const { return initializer_.gsf(); }
   const EstimatorConfig& config() const { return config_; }
-  /// How the filter was initialised ("static-mag", "moving-course", "explicit", ...).
+  /// How the filter was initialised ("static-mag", "moving-course", "explicit", ...;
+  /// an unaligned start and its alignment: "moving-unaligned+gsf", "...+mag").
   const char* init_method() const { return init_method_; }
   /// The magnetometer calibration in use (online fit or stored) and its quality: the
   /// value a service persists across restarts and shows in its status.
@@ -122,6 +131,7 @@ class Estimator {
   struct YawReset {
     double yaw_rad = 0.0;  ///< the GSF's yaw at the reset time
     double sigma_rad = 0.0;
+    bool alignment = false;  ///< of an unaligned start (the biases keep their world effect)
   };
   struct Queued {
     TimestampNs t_ns = 0;
@@ -149,6 +159,7 @@ class Estimator {
   void start(const FilterState& st, const ImuSample& imu);
   void prune();
   void check_yaw_reset();
+  void check_yaw_alignment();
   double declination_for_mag() const;
   std::size_t entry_before(TimestampNs t) const;  ///< last entry with t_k < t (t > front)
 
@@ -171,6 +182,7 @@ class Estimator {
   MagCalibrator mag_cal_;
   int gsf_updates_checked_ = 0;
   std::optional<TimestampNs> yaw_failure_since_;  ///< the GSF disagrees since then
+  bool yaw_aligned_ = true;
   bool mag_stopped_ = false;  ///< a yaw reset stopped the heading (until a calibration converges)
   double zero_rate_sigma_ = 0.0;
   // Chi-square gates (index = dof, 1..6) at the configured probabilities; 0: no gate.

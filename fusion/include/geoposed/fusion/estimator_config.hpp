@@ -54,11 +54,18 @@ struct MagTuning {
   /// canyon-outage scenario) a calibrated sensor cannot show that it is, so the heading
   /// would wait until the first turn; a stored calibration (below) removes that wait once
   /// the service persists one (docs/fusion.md).
-  bool calibrate = false;
+  bool calibrate = true;
   MagCalibrationConfig calibration;
   /// A stored calibration (the service's state directory) to start from; when it is
   /// converged the heading is used from the start (also to initialise).
   std::optional<MagCalibration> stored_calibration;
+  /// The sensor is known to be hard-iron calibrated to this sigma per axis [uT] (a
+  /// phone's OS-calibrated field; session.yaml `mag0.hard_iron_sigma_uT`, configuration
+  /// `fusion.magnetometer.hard_iron_sigma_uT`): without a stored calibration the online
+  /// fit starts converged from b = 0 with this covariance (its heading sigma in the
+  /// heading noise). Absent (an independent session, a raw sensor): the heading waits
+  /// for a converged fit.
+  std::optional<double> hard_iron_sigma_uT;
 };
 
 struct ZuptTuning {

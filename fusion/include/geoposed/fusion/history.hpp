@@ -49,6 +49,11 @@ class RingBuffer {
 struct FilterAux {
   int gnss_consecutive_rejections = 0;
   std::optional<TimestampNs> last_gnss_t_ns;  ///< the previous GNSS position applied
+  /// An unaligned start (InitializerConfig::start_unaligned): the yaw error is held out
+  /// of every update but the magnetometer heading's (a Schmidt "consider" state: its
+  /// covariance is propagated and used, its value not corrected), until the alignment
+  /// (the GSF's yaw, or the heading bringing its sigma below gsf_max_sigma_rad).
+  bool yaw_held = false;
 };
 
 /// The latest outcome of one measurement's update (kept so that re-processing a

@@ -68,6 +68,15 @@ struct InitializerConfig {
   YawGsfConfig gsf;
   double gsf_max_sigma_rad = 0.26;  ///< ~15 deg: the GSF's yaw is used below this
   bool assume_forward = false;      ///< allow yaw from the course along forward_B
+  /// With no yaw source yet (no converged magnetometer calibration, the GSF not yet sure:
+  /// a straight street), start the filter anyway, its yaw unaligned: the GSF's current
+  /// mean with its sigma (at least gsf_max_sigma_rad; pi/sqrt(3), uniform over the
+  /// circle, before the GSF has started). Position, velocity, tilt and the biases are
+  /// then learned from the first fix on, and the estimator publishes no orientation until
+  /// the yaw is aligned (Estimator::yaw_aligned). Methods "static-unaligned",
+  /// "moving-unaligned". (Without it the filter waited for a turn: started late, it
+  /// entered the canyon's outage with the gyro bias unlearned and diverged.)
+  bool start_unaligned = true;
   Eigen::Vector3d forward_B = Eigen::Vector3d::UnitX();
   Eigen::Vector3d p_BA = Eigen::Vector3d::Zero();
 };
@@ -89,6 +98,8 @@ class Initializer {
   /// How the last initialisation was done ("static-mag", "moving-mag", "moving-gsf",
   /// "static-gsf", "moving-course").
   const char* method() const { return method_; }
+  /// Whether the last initialisation had a yaw source (false: start_unaligned).
+  bool aligned() const { return aligned_; }
   /// Field norm [uT] and inclination [rad] (angle below horizontal) of the magnetometer
   /// at initialisation; the reference of the disturbance check.
   std::optional<double> field_norm_uT() const { return field_norm_; }
@@ -111,6 +122,7 @@ class Initializer {
   std::optional<MagSample> last_mag_;
   double last_declination_ = 0.0;
   const char* method_ = "";
+  bool aligned_ = true;
   std::optional<double> field_norm_, field_incl_;
 };
 

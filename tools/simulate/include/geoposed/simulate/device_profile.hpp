@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,9 @@ struct DeviceProfile {
   std::string name, description;
   // Magnetometer.
   Range hard_iron_uT;  ///< per axis
+  /// What its sessions declare (session.yaml mag0.hard_iron_sigma_uT): a calibrated
+  /// sensor's bound; none for a raw one.
+  std::optional<double> declared_hard_iron_sigma_uT;
   Range soft_iron;     ///< level s: diagonal 1 + U(-s, s), off-diagonal U(-s/2, s/2), symmetric
   Range mag_noise_uT;  ///< white noise per axis
   Range mag_transients_per_min;  ///< passing vehicles, tram lines, bridges (0: none)
@@ -74,6 +78,7 @@ struct DeviceDraw {
   std::string profile;
   std::uint64_t seed = 0;
   Eigen::Vector3d hard_iron_uT = Eigen::Vector3d::Zero();
+  std::optional<double> declared_hard_iron_sigma_uT;  ///< the profile's declaration
   Eigen::Matrix3d soft_iron = Eigen::Matrix3d::Identity();
   double soft_iron_level = 0;  ///< the drawn s
   double mag_noise_uT = 0;

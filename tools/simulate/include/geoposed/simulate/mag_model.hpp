@@ -7,6 +7,7 @@
 // d_W the sum of the facades' disturbances, S the soft-iron matrix, h the hard-iron offset.
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 #include "geoposed/core/samples.hpp"
@@ -39,6 +40,11 @@ struct MagConfig {
   /// raw sensor's offset (street-drive: a car's, tens of uT) defeats the heading update:
   /// see docs/fusion.md.
   Eigen::Vector3d hard_iron_uT = Eigen::Vector3d(0.5, -0.3, 0.4);
+  /// What the session declares about its calibration (session.yaml
+  /// `mag0.hard_iron_sigma_uT`): the default sensor is a calibrated one and says so (1 uT);
+  /// a scenario that sets hard_iron_uT without this key (a raw sensor) declares nothing,
+  /// as do the raw-iio and car profiles; phone declares its bound.
+  std::optional<double> declared_hard_iron_sigma_uT = 1.0;
   Eigen::Matrix3d soft_iron = Eigen::Matrix3d::Identity();
   double noise_uT = 0.4;
   bool disturbances = true;              ///< use the scene's facade disturbances
