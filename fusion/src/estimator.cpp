@@ -56,13 +56,12 @@ constexpr double kMovingTiltSigmaFactor = 3.0;
 /// initial sigmas and velocity and position the reset's (PX4 resets both to GNSS), each
 /// uncorrelated. The means stay: they are the best guess there is.
 ///
-/// An alignment (the yaw of an unaligned start: `alignment`) is not a failure: the yaw was
-/// held out of the updates (FilterAux::yaw_held), so the tilt, velocity and biases were
-/// learned independently of it (the filter integrates its own attitude: a yaw offset does
-/// not change which body directions are horizontal, and the biases are body-frame
-/// quantities). It only rotates the error state into the new body frame,
-/// G = Pi Rot(u, -d) on the orientation block (P <- G P G^T: the tilt keeps its variance
-/// and correlations, the yaw component is dropped), and gives the yaw the GSF's variance.
+/// An alignment (the yaw of an unaligned start: `alignment`) gets the same treatment. The
+/// yaw was held out of the updates (FilterAux::yaw_held) and the biases' means are
+/// body-frame quantities learned correctly under any yaw (they are kept, not rotated), but
+/// on a turn the horizontal accelerations mis-rotated by a large yaw error still go into
+/// the tilt and biases beyond what the linearised covariance says (found: keeping their
+/// covariance at the alignment left 20-23 deg of yaw error on the GSF test circle).
 void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, const YawResetTuning& c,
                const InitialSigmas& init, bool alignment) {
   const double d = wrap_angle(yaw_rad - yaw_of(st.x.q_WB));
@@ -70,14 +69,7 @@ void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, const YawReset
   st.x.q_WB = (Eigen::AngleAxisd(d, Eigen::Vector3d::UnitZ()) * st.x.q_WB).normalized();
   const Eigen::Matrix3d Pi = Eigen::Matrix3d::Identity() - u * u.transpose();
   const Eigen::Matrix3d M = Pi * Eigen::AngleAxisd(-d, u).toRotationMatrix();
-  if (alignment) {
-    ErrorCovariance G = ErrorCovariance::Identity();
-    G.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) = M;
-    st.P = (G * st.P * G.transpose()).eval();
-    st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) += sigma_rad * sigma_rad * u * u.transpose();
-    symmetrize(st.P);
-    return;
-  }
+  (void)alignment;  // the same covariance treatment (below)
   // The world-frame tilt error is unchanged by the rotation about W's up, so the current
   // tilt covariance in the new body frame is Pi Rot(-d u) P_theta Rot(-d u)^T Pi.
   const Eigen::Matrix3d P_tilt =
@@ -128,6 +120,10 @@ InitializerConfig initializer_config(const EstimatorConfig& c) {
   // (A raw magnetometer's samples reach the initialiser only once its online calibration
   // has converged: add_mag.)
   i.use_magnetometer = i.use_magnetometer && c.mag.enabled;
+  // The unaligned start is for a heading that waits for its calibration; without a
+  // magnetometer the filter still waits for the GSF (measured: starting unaligned there
+  // ended the GSF test circle 8.6 deg off instead of 4.9; open).
+  i.start_unaligned = i.start_unaligned && c.mag.enabled && c.mag.calibrate;
   i.still = with_noise_floor(i.still, c);
   return i;
 }

@@ -73,7 +73,7 @@ std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
     source = YawSource::kGsf;
   } else if (config_.assume_forward && moving) {
     source = YawSource::kCourse;
-  } else if (config_.start_unaligned && (at_rest || fix.velocity)) {
+  } else if (config_.start_unaligned && (at_rest || moving)) {
     source = YawSource::kUnaligned;
   } else {
     return std::nullopt;

@@ -29,7 +29,7 @@ SessionMetadata full_metadata() {
   m.calibration.cam0 = cam;
   m.calibration.imu0 = ImuNoiseModel{200, 1.7e-4, 2e-5, 2e-3, 3e-4};
   m.calibration.gnss0 = GnssCalibration{Eigen::Vector3d(0, 0.1, 0.05)};
-  m.calibration.mag0 = MagCalibration{4.5};
+  m.calibration.mag0 = MagCalibration{4.5, 1.5};  // declared hard-iron sigma 1.5 uT
   return m;
 }
 
@@ -67,6 +67,8 @@ TEST(SessionWriter, RoundTripsThroughTheReaderExactly) {
   EXPECT_TRUE(cam.T_cam_imu.isApprox(full_metadata().calibration.cam0->T_cam_imu, 1e-12));
   EXPECT_EQ(cam.timeshift_cam_imu_s, 0.0025);
   EXPECT_EQ(*layout.metadata.calibration.mag0->declination_deg, 4.5);
+  ASSERT_TRUE(layout.metadata.calibration.mag0->hard_iron_sigma_uT);
+  EXPECT_EQ(*layout.metadata.calibration.mag0->hard_iron_sigma_uT, 1.5);
   EXPECT_EQ(layout.metadata.calibration.gnss0->p_imu_antenna.y(), 0.1);
 
   SessionReader reader(layout);

@@ -122,7 +122,10 @@ TEST(YawReset, AfterTheResetTheCovarianceCoversTheTiltAndGyroBiasLearnedUnderThe
 // the yaw (its error changes only by the gyro's drift); it is aligned by the GSF (not
 // counted as a yaw reset) and 10 s later the yaw is within 15 deg.
 TEST(YawReset, AnUnalignedStartHoldsItsYawUntilTheGsfAlignsIt) {
-  const auto [sc, cfg] = testing::magnetometer_free_circle(120.0, 29);
+  auto [sc, cfg] = testing::magnetometer_free_circle(120.0, 29);
+  // A raw magnetometer whose calibration never converges (its samples are not fed).
+  cfg.mag.enabled = true;
+  cfg.mag.calibrate = true;
   Estimator est(cfg);
   double running_from_s = -1.0, aligned_at_s = -1.0, held_error0 = 0.0, held_drift = 0.0;
   double max_error_after = 0.0;
@@ -143,7 +146,8 @@ TEST(YawReset, AnUnalignedStartHoldsItsYawUntilTheGsfAlignsIt) {
         }
         if (aligned_at_s < 0.0) aligned_at_s = t;
         if (t > aligned_at_s + 10.0) max_error_after = std::max(max_error_after, std::fabs(e));
-      });
+      },
+      /*use_mag=*/false);
   RecordProperty("running_from_s", std::to_string(running_from_s));
   RecordProperty("aligned_at_s", std::to_string(aligned_at_s));
   ASSERT_GE(running_from_s, 0.0);
