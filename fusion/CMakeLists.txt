@@ -8,6 +8,7 @@ add_library(geoposed_fusion
   src/gnss_position_update.cpp
   src/gnss_velocity_update.cpp
   src/gnss_measurement.cpp
+  src/gnss_only_estimate.cpp
   src/mag_heading_update.cpp
   src/mag_calibration.cpp
   src/zero_velocity_update.cpp

@@ -69,6 +69,10 @@ ordered_json pose_json(const v1::Pose& p, std::uint64_t sequence) {
     j["sigma"] = sigma;  // sqrt of the covariance diagonal [m, m, m, rad, rad, rad]
   }
   j["initialised"] = p.initialised();
+  if (p.has_validity())  // protocol 1.1: which parts are valid (position-only before init)
+    j["valid"] = {{"position", p.validity().position()},
+                  {"velocity", p.validity().velocity()},
+                  {"orientation", p.validity().orientation()}};
   j["gnss_quality"] = quality_name(p.gnss_quality());
   j["sequence"] = sequence;
   return j;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "geoposed/fusion/chi_square.hpp"
+#include "geoposed/fusion/gnss_only_estimate.hpp"
 #include "geoposed/fusion/gnss_position_update.hpp"
 #include "geoposed/fusion/gnss_velocity_update.hpp"
 #include "geoposed/fusion/mag_heading_update.hpp"
@@ -259,6 +260,7 @@ void Estimator::add_gnss(const GnssMeasurement& m) {
   initializer_.add_gnss(m);  // before and after initialisation: the yaw GSF
   if (!initialised()) {
     ++counters_.measurements_before_init;
+    if (!pre_init_fix_ || m.t_ns >= pre_init_fix_->t_ns) pre_init_fix_ = m;
     return;
   }
   Queued q;
@@ -525,15 +527,25 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
         config_.gating.gnss_force_after_rejections > 0 &&
         aux.gnss_consecutive_rejections >= config_.gating.gnss_force_after_rejections;
     // Time-correlated receiver error: fixes closer together than the error's correlation
-    // time carry less than independent information; de-weight each by the time since the
-    // previous fix applied, so that one correlation time counts about once. (Applied in
-    // time order, also on re-processing, so arrival order does not matter.)
-    GnssPositionMeasurement pos = g->position;
-    if (config_.gnss.error_correlation_s > 0.0 && aux.last_gnss_t_ns) {
-      const double dt = std::max(to_seconds(q.t_ns - *aux.last_gnss_t_ns), 0.05);
-      pos.cov_W *= std::max(1.0, config_.gnss.error_correlation_s / dt);
-    }
+    // time carry less than independent information; de-weight each (horizontally) by the
+    // time since the previous fix applied, so that one correlation time counts about once.
+    // (Applied in time order, also on re-processing, so arrival order does not matter.)
+    // The vertical's correlated part is the state c_U instead (propagated here, to this
+    // fix's time, since the last 3D fix; gnss_position_update.hpp).
+    const GnssErrorSplit split{config_.gnss.error_correlation_s,
+                               config_.gnss.vertical_bias_fraction,
+                               config_.gnss.vertical_bias_tau_s};
+    const auto since = [&](const std::optional<TimestampNs>& t0) -> std::optional<double> {
+      if (!t0) return std::nullopt;
+      return to_seconds(q.t_ns - *t0);
+    };
+    const GnssPositionMeasurement pos = white_part(g->position, since(aux.last_gnss_t_ns), split);
     aux.last_gnss_t_ns = q.t_ns;
+    if (!g->position.horizontal_only && split.vertical_bias_fraction > 0.0) {
+      propagate_vertical_bias(st, since(aux.last_gnss_height_t_ns),
+                              vertical_bias_sigma(g->position, split), split.vertical_bias_tau_s);
+      aux.last_gnss_height_t_ns = q.t_ns;
+    }
     UpdateOutcome u;
     // Forcing after repeated rejections means the state, not the fix, is in doubt: the
     // position variance is first widened by the squared residual so that the fix can
@@ -653,8 +665,15 @@ PoseEstimate Estimator::to_pose_estimate(const FilterState& s, bool initialised)
   e.q_WX = s.x.q_WB;
   e.v_WX = s.x.v_WB;
   e.covariance = s.P.topLeftCorner<6, 6>();
+  e.v_covariance = s.P.block<3, 3>(ErrorIndex::kV, ErrorIndex::kV);
   e.initialised = initialised;
+  e.orientation_valid = initialised;
   return e;
+}
+
+std::optional<PoseEstimate> Estimator::position_estimate() const {
+  if (initialised() || !pre_init_fix_) return std::nullopt;
+  return gnss_only_estimate(*pre_init_fix_, config_.p_BA);
 }
 
 PoseEstimate Estimator::pose_estimate() const {

@@ -45,8 +45,9 @@ GnssConversion convert_gnss_fix(const GnssFix& fix, const EnuFrame& world, const
     cov_F = *fix.cov_enu;
   } else {
     const double sh = fix.hdop ? *fix.hdop * t.uere_m : t.default_sigma_h_m;
-    const double sv = fix.vdop ? *fix.vdop * t.uere_m
-                               : (fix.hdop ? 2.0 * *fix.hdop * t.uere_m : t.default_sigma_v_m);
+    const double sv = fix.vdop   ? *fix.vdop * t.uere_m
+                      : fix.hdop ? t.vdop_per_hdop * *fix.hdop * t.uere_m
+                                 : t.default_sigma_v_m;
     // hdop * uere is the horizontal radial sigma: split over two axes.
     const double sh_axis = sh / std::sqrt(2.0);
     cov_F = Eigen::Vector3d(sh_axis * sh_axis, sh_axis * sh_axis, sv * sv).asDiagonal();

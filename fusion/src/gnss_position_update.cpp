@@ -1,5 +1,8 @@
 #include "geoposed/fusion/gnss_position_update.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "geoposed/fusion/so3.hpp"
 
 namespace geoposed::fusion {
@@ -12,9 +15,10 @@ Linearization<3> linearize_gnss_position(const NominalState& x, const Eigen::Vec
                                          const GnssPositionMeasurement& z) {
   Linearization<3> lin;
   const Eigen::Matrix3d R = x.q_WB.toRotationMatrix();
-  lin.r = z.p_WA - (x.p_WB + R * p_BA);
+  lin.r = z.p_WA - (x.p_WB + R * p_BA + x.c_gnss_U * Eigen::Vector3d::UnitZ());
   lin.H.block<3, 3>(0, ErrorIndex::kP).setIdentity();
   lin.H.block<3, 3>(0, ErrorIndex::kTheta) = -R * skew(p_BA);
+  lin.H(2, ErrorIndex::kGnssBiasU) = 1.0;
   lin.R = z.cov_W;
   return lin;
 }
@@ -28,6 +32,44 @@ Linearization<2> linearize_gnss_position_horizontal(const NominalState& x,
   lin.H = full.H.topRows<2>();
   lin.R = full.R.topLeftCorner<2, 2>();
   return lin;
+}
+
+GnssPositionMeasurement white_part(const GnssPositionMeasurement& z, std::optional<double> dt_s,
+                                   const GnssErrorSplit& split) {
+  GnssPositionMeasurement out = z;
+  const double s_h = (split.horizontal_correlation_s > 0.0 && dt_s)
+                         ? std::max(1.0, split.horizontal_correlation_s / std::max(*dt_s, 0.05))
+                         : 1.0;
+  const double f = std::clamp(split.vertical_bias_fraction, 0.0, 0.99);
+  if (f == 0.0) {
+    out.cov_W *= s_h;
+    return out;
+  }
+  const Eigen::Vector3d d(std::sqrt(s_h), std::sqrt(s_h), std::sqrt(1.0 - f * f));
+  out.cov_W = d.asDiagonal() * z.cov_W * d.asDiagonal();
+  return out;
+}
+
+double vertical_bias_sigma(const GnssPositionMeasurement& z, const GnssErrorSplit& split) {
+  const double f = std::clamp(split.vertical_bias_fraction, 0.0, 0.99);
+  return f * std::sqrt(std::max(z.cov_W(2, 2), 0.0));
+}
+
+void propagate_vertical_bias(FilterState& st, std::optional<double> dt_s, double sigma_m,
+                             double tau_s) {
+  constexpr int c = ErrorIndex::kGnssBiasU;
+  if (!dt_s || !(tau_s > 0.0)) {
+    st.x.c_gnss_U = 0.0;
+    st.P.row(c).setZero();
+    st.P.col(c).setZero();
+    st.P(c, c) = sigma_m * sigma_m;
+    return;
+  }
+  const double phi = std::exp(-std::max(*dt_s, 0.0) / tau_s);
+  st.x.c_gnss_U *= phi;
+  st.P.row(c) *= phi;
+  st.P.col(c) *= phi;
+  st.P(c, c) += sigma_m * sigma_m * (1.0 - phi * phi);
 }
 
 }  // namespace geoposed::fusion

@@ -7,6 +7,7 @@ namespace geoposed::fusion {
 namespace {
 constexpr int kP = ErrorIndex::kP, kT = ErrorIndex::kTheta, kV = ErrorIndex::kV,
               kG = ErrorIndex::kBg, kA = ErrorIndex::kBa;
+constexpr int kExtra = kErrorDim - ErrorIndex::kCore;  ///< states after the IMU core
 }  // namespace
 
 ImuSample interpolate(const ImuSample& s0, const ImuSample& s1, TimestampNs t) {
@@ -115,6 +116,9 @@ void ImuPropagator::propagate(NominalState& x, ErrorCovariance& P, const ImuSamp
     A.middleRows<3>(kV) = r;
     A.middleRows<3>(kG) = Pg;
     A.middleRows<3>(kA) = Pa;
+    // Extra states (the GNSS vertical error) do not depend on the IMU: Phi = I there.
+    // (Their own Gauss-Markov decay is applied where they are used: estimator.cpp.)
+    A.bottomRows<kExtra>() = P.bottomRows<kExtra>();
   }
   // P = A Phi^T, column block by column block.
   {
@@ -136,6 +140,7 @@ void ImuPropagator::propagate(NominalState& x, ErrorCovariance& P, const ImuSamp
     P.middleCols<3>(kV) = c;
     P.middleCols<3>(kG) = Ag;
     P.middleCols<3>(kA) = Aa;
+    P.rightCols<kExtra>() = A.rightCols<kExtra>();
   }
   // + Qd.
   P.block<3, 3>(kP, kP).diagonal().array() += b.q_pp;

@@ -10,6 +10,7 @@ void inject_error(NominalState& x, const ErrorVector& dx) {
   x.q_WB = (x.q_WB * quat_exp(dx.segment<3>(ErrorIndex::kTheta))).normalized();
   x.b_g += dx.segment<3>(ErrorIndex::kBg);
   x.b_a += dx.segment<3>(ErrorIndex::kBa);
+  x.c_gnss_U += dx(ErrorIndex::kGnssBiasU);
 }
 
 ErrorVector state_error(const NominalState& truth, const NominalState& estimate) {
@@ -19,6 +20,7 @@ ErrorVector state_error(const NominalState& truth, const NominalState& estimate)
   e.segment<3>(ErrorIndex::kTheta) = quat_log(estimate.q_WB.conjugate() * truth.q_WB);
   e.segment<3>(ErrorIndex::kBg) = truth.b_g - estimate.b_g;
   e.segment<3>(ErrorIndex::kBa) = truth.b_a - estimate.b_a;
+  e(ErrorIndex::kGnssBiasU) = truth.c_gnss_U - estimate.c_gnss_U;
   return e;
 }
 

@@ -51,6 +51,14 @@ v1::Pose to_message(const PoseEstimate& e, const EnuFrame& world,
       for (int c = 0; c < 6; ++c) m.add_covariance((*e.covariance)(r, c));
   }
   if (e.v_WX) *m.mutable_v_w() = vec(*e.v_WX);
+  if (e.v_covariance) {
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) m.add_v_covariance((*e.v_covariance)(r, c));
+  }
+  v1::Validity* valid = m.mutable_validity();
+  valid->set_position(true);
+  valid->set_velocity(e.v_WX.has_value());
+  valid->set_orientation(e.orientation_valid);
   m.set_initialised(e.initialised);
   m.set_gnss_quality(static_cast<v1::GnssQuality>(static_cast<int>(gnss_quality)));
   return m;
@@ -71,7 +79,16 @@ PoseEstimate from_message(const v1::Pose& m) {
     e.covariance = P;
   }
   if (m.has_v_w()) e.v_WX = vec(m.v_w());
+  if (m.v_covariance_size() == 9) {
+    Eigen::Matrix3d C;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) C(r, c) = m.v_covariance(3 * r + c);
+    e.v_covariance = C;
+  }
   e.initialised = m.initialised();
+  // A 1.0 server sends no validity: everything it sends is valid.
+  e.orientation_valid = !m.has_validity() || m.validity().orientation();
+  if (m.has_validity() && !m.validity().velocity()) e.v_WX.reset();
   return e;
 }
 

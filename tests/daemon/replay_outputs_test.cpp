@@ -99,8 +99,8 @@ void write_reference(const std::filesystem::path& dir, std::vector<FilterRow> fi
          "order [dp, dtheta, dv, db_g, db_a]\n";
   for (const FilterRow& r : filter) {
     std::string line = std::to_string(r.pose.t_ns);
-    for (int i = 0; i < fusion::kErrorDim; ++i)
-      for (int j = i; j < fusion::kErrorDim; ++j)
+    for (int i = 0; i < fusion::kCoreDim; ++i)
+      for (int j = i; j < fusion::kCoreDim; ++j)
         fmt::format_to(std::back_inserter(line), ",{}", r.state.P(i, j));
     cov << line << '\n';
   }
@@ -137,10 +137,11 @@ TEST(ReplayOutputs, FilesEqualSortingAllRowsAtTheEnd) {
     s.x.q_WB = Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized();
     s.x.b_g = {n01(rng) * 1e-3, n01(rng) * 1e-3, n01(rng) * 1e-3};
     s.x.b_a = {n01(rng) * 1e-2, n01(rng) * 1e-2, n01(rng) * 1e-2};
-    const Eigen::Matrix<double, fusion::kErrorDim, fusion::kErrorDim> A =
-        Eigen::Matrix<double, fusion::kErrorDim, fusion::kErrorDim>::NullaryExpr(
+    const Eigen::Matrix<double, fusion::kCoreDim, fusion::kCoreDim> A =
+        Eigen::Matrix<double, fusion::kCoreDim, fusion::kCoreDim>::NullaryExpr(
             [&] { return n01(rng); });
-    s.P = A * A.transpose() * 1e-4;
+    s.P.setIdentity();
+    s.P.topLeftCorner<fusion::kCoreDim, fusion::kCoreDim>() = A * A.transpose() * 1e-4;
     return s;
   };
   const auto filter_pose = [&](const fusion::FilterState& s) {
@@ -191,6 +192,36 @@ TEST(ReplayOutputs, FilesEqualSortingAllRowsAtTheEnd) {
     EXPECT_GT(want.size(), 100u) << f;
     EXPECT_TRUE(read_file(streamed / f) == want) << f << " differs from the sorted reference";
   }
+}
+
+// Before the filter is initialised: position (and velocity) only, in their own file, with
+// their covariances; filter.tum keeps full poses only (../shared/spec/cli.md).
+TEST(ReplayOutputs, PositionOnlyEstimatesGoToFilterPositionCsv) {
+  TempDir dir;
+  ReplayOutputs outputs(dir.path(), 1'000'000'000);
+  PoseEstimate e;
+  e.t_ns = kT0;
+  e.orientation_valid = false;
+  e.p_WX = Eigen::Vector3d(1.5, -2.0, 0.25);
+  Eigen::Matrix<double, 6, 6> C = Eigen::Matrix<double, 6, 6>::Zero();
+  C.topLeftCorner<3, 3>() << 4, 0.5, 0, 0.5, 9, 0, 0, 0, 16;
+  e.covariance = C;
+  outputs.on_position_estimate(e);  // no velocity
+  e.t_ns += 1'000'000'000;
+  e.v_WX = Eigen::Vector3d(1.0, 0.0, 0.0);
+  e.v_covariance = Eigen::Matrix3d::Identity() * 0.09;
+  outputs.on_position_estimate(e);
+  outputs.finish();
+  EXPECT_EQ(outputs.position_rows(), 2u);
+  EXPECT_EQ(outputs.filter_rows(), 0u);
+  const std::string csv = read_file(dir / "filter_position.csv");
+  const std::string t0 = std::to_string(kT0), t1 = std::to_string(kT0 + 1'000'000'000);
+  EXPECT_NE(csv.find(t0 + ",1.5,-2,0.25,,,,4,0.5,0,9,0,16,,,,,,\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(t1 + ",1.5,-2,0.25,1,0,0,4,0.5,0,9,0,16,0.09,0,0,0.09,0,0.09\n"),
+            std::string::npos)
+      << csv;
+  // filter.tum: the header only (its rows would start with the time in seconds).
+  EXPECT_EQ(read_file(dir / "filter.tum").find("1403636579"), std::string::npos);
 }
 
 TEST(ReplayOutputs, AnUnwritableDirectoryFailsAtTheStart) {

@@ -99,9 +99,15 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
     EXPECT_NEAR(j["longitude_deg"].get<double>(), origin.longitude_deg, 1e-3) << *line;
     if (j["source"] == "gnss") {
       ++fixes;
+    } else if (j["source"] == "filter" && !j["initialised"].get<bool>()) {
+      // Before initialisation: the GNSS position and velocity alone (issue 11, no silent
+      // gaps), never after an initialised pose.
+      EXPECT_EQ(poses, 0) << *line;
+      EXPECT_TRUE(j["valid"]["position"].get<bool>()) << *line;
+      EXPECT_FALSE(j["valid"]["orientation"].get<bool>()) << *line;
     } else if (j["source"] == "filter") {
       EXPECT_EQ(j["frame"], "body");
-      EXPECT_TRUE(j["initialised"].get<bool>());
+      EXPECT_TRUE(j["valid"]["orientation"].get<bool>()) << *line;
       EXPECT_GT(j["t_ns"].get<std::int64_t>(), last_pose_t);  // in order
       // At the IMU rate: one pose per 5 ms IMU sample (the samples' own stamps).
       if (last_pose_t &&

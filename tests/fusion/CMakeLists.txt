@@ -8,5 +8,6 @@ geoposed_test(fusion_tests
           gnss_measurement_test.cpp mag_heading_update_test.cpp
           zero_velocity_update_test.cpp pose_update_test.cpp stationary_detector_test.cpp
           initializer_test.cpp yaw_gsf_test.cpp estimator_test.cpp consistency_test.cpp
-          mag_calibration_test.cpp yaw_reset_test.cpp
+          mag_calibration_test.cpp yaw_reset_test.cpp vertical_channel_test.cpp
+          gnss_only_estimate_test.cpp
   LIBS geoposed::fusion geoposed_fusion_test_support)

@@ -12,9 +12,11 @@
 namespace geoposed::fusion {
 namespace {
 
+/// NEES of the IMU core (15 dof): the synthetic receiver has no vertical error state to
+/// compare c_U with (its errors are white).
 double nees(const FilterState& st, const NominalState& truth) {
-  const ErrorVector e = state_error(truth, st.x);
-  return e.dot(st.P.ldlt().solve(e));
+  const Eigen::Matrix<double, kCoreDim, 1> e = state_error(truth, st.x).head<kCoreDim>();
+  return e.dot(st.P.topLeftCorner<kCoreDim, kCoreDim>().ldlt().solve(e));
 }
 
 double nees_position(const FilterState& st, const NominalState& truth) {
@@ -54,8 +56,8 @@ TEST(Consistency, MonteCarloNeesLiesInTheChiSquareBand) {
   }
   // A 99.9% gate rejects ~0.1% of correct fixes.
   EXPECT_LE(gated, fixes / 200) << gated << " of " << fixes;
-  const double lo = chi_square_quantile(0.025, kSeeds * kErrorDim) / kSeeds;
-  const double hi = chi_square_quantile(0.975, kSeeds * kErrorDim) / kSeeds;
+  const double lo = chi_square_quantile(0.025, kSeeds * kCoreDim) / kSeeds;
+  const double hi = chi_square_quantile(0.975, kSeeds * kCoreDim) / kSeeds;
   int inside = 0;
   double mean = 0.0;
   for (int i = 0; i < checkpoints; ++i) {

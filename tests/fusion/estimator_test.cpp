@@ -167,7 +167,10 @@ TEST(Estimator, InitialisesFromRestAndHoldsStillWithZupts) {
   EXPECT_GT(est.counters().zupt.accepted, 200u);
   EXPECT_GT(est.counters().zero_rate.accepted, 200u);
   EXPECT_GT(est.counters().mag_heading.accepted, 100u);
-  Eigen::SelfAdjointEigenSolver<ErrorCovariance> es(st.P);
+  // The IMU core's covariance is PD (the GNSS vertical error state is off here: the
+  // synthetic receiver is white, config_for, so its variance stays 0).
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, kCoreDim, kCoreDim>> es(
+      st.P.topLeftCorner<kCoreDim, kCoreDim>());
   EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
   const PoseEstimate pe = est.pose_estimate();
   EXPECT_TRUE(pe.initialised);

@@ -115,6 +115,14 @@ TEST(GnssMeasurement, DopFallbackAnd2DAndVelocity) {
   EXPECT_TRUE(m->velocity->horizontal_only);
   EXPECT_LT((m->velocity->v_WA - Eigen::Vector3d(2.0, 0.0, 0.0)).norm(), 1e-9);
   EXPECT_NEAR(*m->magnetic_variation_rad, 4.5 * std::numbers::pi / 180.0, 1e-12);
+  // Without VDOP: vertical = vdop_per_hdop (1.6) x HDOP x UERE, 2.3x the per-axis
+  // horizontal sigma, not 1:1.
+  f.vdop.reset();
+  const auto m2 = convert_gnss_fix(f, world, t).measurement;
+  ASSERT_TRUE(m2);
+  EXPECT_NEAR(m2->position.cov_W(2, 2), std::pow(1.6 * 1.5 * 4.0, 2), 1e-6);
+  EXPECT_NEAR(std::sqrt(m2->position.cov_W(2, 2) / m2->position.cov_W(0, 0)),
+              1.6 * std::sqrt(2.0), 1e-6);
 }
 
 }  // namespace

@@ -100,9 +100,12 @@ TEST(ImuPropagator, BlockwiseCovarianceEqualsDensePhiPPhiTPlusQ) {
   prop.propagate(x, P, s0, s1);
   EXPECT_LT((P - expect).norm(), 1e-12 * expect.norm());
   EXPECT_EQ((P - P.transpose()).norm(), 0.0);
-  // Qd itself is a covariance.
-  Eigen::SelfAdjointEigenSolver<ErrorCovariance> es(Qd);
+  // Qd itself is a covariance of the IMU core; the states after it (the GNSS vertical
+  // error) get no IMU noise (their Gauss-Markov noise is added at the fixes).
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, kCoreDim, kCoreDim>> es(
+      Qd.topLeftCorner<kCoreDim, kCoreDim>());
   EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
+  EXPECT_TRUE((Qd.bottomRows<kErrorDim - kCoreDim>().isZero(0.0)));
 }
 
 TEST(ImuPropagator, CovarianceGrowsAsTheNoiseDensitiesSayAndStaysPd) {

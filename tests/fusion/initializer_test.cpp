@@ -82,7 +82,10 @@ TEST(Initializer, FromRestGetsRollPitchWithinNoiseAndYawFromTheMagnetometer) {
   // The covariance covers the errors and is a covariance.
   const Eigen::Matrix3d Pt = st->P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta);
   EXPECT_LT(e.dot(Pt.inverse() * e), 16.27);
-  Eigen::SelfAdjointEigenSolver<ErrorCovariance> es(st->P);
+  // (The IMU core's: the GNSS vertical error state gets its variance at the filter's
+  // first fix, gnss_position_update.hpp.)
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, kCoreDim, kCoreDim>> es(
+      st->P.topLeftCorner<kCoreDim, kCoreDim>());
   EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
 }
 

@@ -111,6 +111,11 @@ Scenario make_scenario(const Trajectory& traj, const SensorSetup& s, double dura
   };
   if (s.gnss_rate_hz > 0) {
     const DurationNs period = from_seconds(1.0 / s.gnss_rate_hz);
+    std::mt19937_64 gm_rng(seed ^ 0x9e3779b97f4a7c15ULL);  // own stream: others keep their draws
+    const double gm_phi = s.gnss_gm_v_m > 0 ? std::exp(-to_seconds(period) / s.gnss_gm_tau_s) : 0;
+    double gm = s.gnss_gm_v_m > 0 ? s.gnss_gm_v_m * n01(gm_rng) : 0.0;
+    const double white_v =
+        std::sqrt(std::max(s.gnss_sigma_v * s.gnss_sigma_v - s.gnss_gm_v_m * s.gnss_gm_v_m, 0.0));
     for (TimestampNs t_ns = t0_ns + period; t_ns <= sc.imu.back().t_ns; t_ns += period) {
       const double t = to_seconds(t_ns - t0_ns);
       const NominalState x = truth_at(t);
@@ -122,13 +127,18 @@ Scenario make_scenario(const Trajectory& traj, const SensorSetup& s, double dura
           Eigen::Vector3d(s.gnss_sigma_h * s.gnss_sigma_h, s.gnss_sigma_h * s.gnss_sigma_h,
                           s.gnss_sigma_v * s.gnss_sigma_v)
               .asDiagonal();
-      const Eigen::Vector3d noise(s.gnss_sigma_h * n01(rng), s.gnss_sigma_h * n01(rng),
-                                  s.gnss_sigma_v * n01(rng));
+      Eigen::Vector3d noise(s.gnss_sigma_h * n01(rng), s.gnss_sigma_h * n01(rng),
+                            s.gnss_sigma_v * n01(rng));
+      if (s.gnss_gm_v_m > 0) {
+        noise.z() = noise.z() / s.gnss_sigma_v * white_v + gm;
+        sc.gnss_gm_v.push_back(gm);
+        gm = gm_phi * gm + s.gnss_gm_v_m * std::sqrt(1.0 - gm_phi * gm_phi) * n01(gm_rng);
+      }
       m.position.p_WA = x.p_WB + x.q_WB * s.p_BA + noise;
       if (s.gnss_vel_sigma > 0) {
         GnssVelocityMeasurement v;
         v.t_ns = t_ns;
-        v.horizontal_only = false;
+        v.horizontal_only = !s.gnss_climb;
         v.cov_W = Eigen::Matrix3d::Identity() * s.gnss_vel_sigma * s.gnss_vel_sigma;
         v.v_WA =
             x.v_WB + x.q_WB * traj.angular_rate_B(t).cross(s.p_BA) + s.gnss_vel_sigma * randn3();
@@ -179,6 +189,9 @@ EstimatorConfig config_for(const SensorSetup& s) {
   c.mag.calibrate = false;  // the synthetic magnetometer is calibrated (no hard iron)
   c.gnss.error_correlation_s = 0.0;  // the synthetic GNSS errors are white
   c.gnss.sigma_scale = 1.0;          // and exactly as reported
+  // White unless the setup adds a Gauss-Markov vertical error: then the filter models it.
+  c.gnss.vertical_bias_fraction = s.gnss_gm_v_m > 0 ? s.gnss_gm_v_m / s.gnss_sigma_v : 0.0;
+  c.gnss.vertical_bias_tau_s = s.gnss_gm_tau_s;
   return c;
 }
 
@@ -197,12 +210,16 @@ FilterState perturbed_start(const NominalState& truth, const ErrorCovariance& P0
                             std::uint64_t seed) {
   std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
   std::normal_distribution<double> n01(0.0, 1.0);
-  ErrorVector w;
-  for (int i = 0; i < kErrorDim; ++i) w(i) = n01(rng);
-  const Eigen::LLT<ErrorCovariance> llt(P0);
+  // The IMU core's error only (P0 has no receiver-error variance before the first fix).
+  Eigen::Matrix<double, kCoreDim, 1> w;
+  for (int i = 0; i < kCoreDim; ++i) w(i) = n01(rng);
+  const Eigen::LLT<Eigen::Matrix<double, kCoreDim, kCoreDim>> llt(
+      P0.topLeftCorner<kCoreDim, kCoreDim>());
   FilterState st;
   st.x = truth;
-  inject_error(st.x, llt.matrixL() * w);
+  ErrorVector dx = ErrorVector::Zero();
+  dx.head<kCoreDim>() = llt.matrixL() * w;
+  inject_error(st.x, dx);
   st.P = P0;
   return st;
 }

@@ -46,6 +46,11 @@ struct SensorSetup {
   double gnss_rate_hz = 5.0;
   double gnss_sigma_h = 1.0, gnss_sigma_v = 2.0;
   double gnss_vel_sigma = 0.1;
+  bool gnss_climb = true;  ///< false: horizontal velocity only (NMEA RMC/VTG have no climb)
+  /// A first-order Gauss-Markov vertical error added to the fixes (stationary sigma,
+  /// correlation time; 0: none), from its own random stream; gnss_sigma_v stays the
+  /// reported (total) sigma, the white part is sqrt(sigma_v^2 - gm^2).
+  double gnss_gm_v_m = 0.0, gnss_gm_tau_s = 100.0;
   Eigen::Vector3d p_BA = Eigen::Vector3d(0.1, 0.2, 0.3);
   double mag_rate_hz = 20.0;
   double mag_sigma_uT = 0.5;
@@ -59,6 +64,7 @@ struct Scenario {
   std::vector<ImuSample> imu;
   std::vector<NominalState> truth;  ///< at each IMU sample (biases included)
   std::vector<GnssMeasurement> gnss;
+  std::vector<double> gnss_gm_v;  ///< the Gauss-Markov vertical error of each fix
   std::vector<MagSample> mag;
 };
 

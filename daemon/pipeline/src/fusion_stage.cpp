@@ -150,7 +150,17 @@ void FusionStage::on_fix(const GnssFix& fix) {
   sink_.on_gnss_fix(fix, p_W);
   if (!estimator_) return;
   estimator_->add_gnss(fix);
-  if (fix.has_position() && estimator_->initialised()) emit_filter_pose(fix.t_ns);
+  if (fix.has_position() && estimator_->initialised()) {
+    emit_filter_pose(fix.t_ns);
+  } else if (fix.has_position()) {
+    // Not initialised (yaw not yet observable): what GNSS determines, from the first fix
+    // on. Only when this fix was usable (else the estimate is an older fix's).
+    const auto e = estimator_->position_estimate();
+    if (e && e->t_ns == fix.t_ns) {
+      sink_.on_position_estimate(*e);
+      ++stats_.position_estimates;
+    }
+  }
 }
 
 bool FusionStage::on_pose_grid(TimestampNs t) {

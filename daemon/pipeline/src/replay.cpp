@@ -496,6 +496,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
   j["gnss_fixes"] = result.stats.gnss_fixes_with_position;
   j["gnss_epochs"] = result.stats.gnss_fixes;
   j["filter_poses"] = result.stats.filter_poses;
+  j["position_estimates"] = result.stats.position_estimates;  // filter_position.csv rows
   j["pacing_gaps_skipped"] = result.pacing_gaps_skipped;
   if (outputs) j["result_rows_late"] = result.output_rows_late;
   j["nmea_rejected"] = stage.nmea().parser_stats().summary();

@@ -61,6 +61,12 @@ ReplayOutputs::ReplayOutputs(const fs::path& dir, DurationNs reorder_window,
                      "geoposed camera: T_W_C (W = ENU at the origin), at t_cam + "
                      "timeshift_cam_imu");
   }
+  filter_position_.open(dir / "filter_position.csv");
+  filter_position_.out << "#timestamp [ns],p_WB_x,p_WB_y,p_WB_z,v_WB_x,v_WB_y,v_WB_z,"
+                          "upper triangle of the 3x3 position covariance (xx,xy,xz,yy,yz,zz),"
+                          "upper triangle of the 3x3 velocity covariance; the body's position "
+                          "and velocity from GNSS alone before the filter is initialised "
+                          "(orientation not valid); velocity fields empty when unknown\n";
   gnss_tum_.open(dir / "gnss.tum");
   write_tum_header(gnss_tum_.out,
                    "geoposed GNSS fixes: antenna position in W, identity orientation");
@@ -69,6 +75,33 @@ ReplayOutputs::ReplayOutputs(const fs::path& dir, DurationNs reorder_window,
 void ReplayOutputs::on_filter_pose(const PoseEstimate& body, const fusion::FilterState& state) {
   filter_.push(body.t_ns, FilterRow{Pose{body.q_WX, body.p_WX}, state});
   ++filter_rows_;
+}
+
+void ReplayOutputs::on_position_estimate(const PoseEstimate& body) {
+  line_ = fmt::format("{},{},{},{}", body.t_ns, body.p_WX.x(), body.p_WX.y(), body.p_WX.z());
+  if (body.v_WX) {
+    fmt::format_to(std::back_inserter(line_), ",{},{},{}", body.v_WX->x(), body.v_WX->y(),
+                   body.v_WX->z());
+  } else {
+    line_ += ",,,";
+  }
+  const auto upper = [&](const std::optional<Eigen::Matrix3d>& C) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = i; j < 3; ++j) {
+        if (C) {
+          fmt::format_to(std::back_inserter(line_), ",{}", (*C)(i, j));
+        } else {
+          line_ += ',';
+        }
+      }
+  };
+  std::optional<Eigen::Matrix3d> cov_p;
+  if (body.covariance) cov_p = Eigen::Matrix3d(body.covariance->topLeftCorner<3, 3>());
+  upper(cov_p);
+  upper(body.v_WX ? body.v_covariance : std::nullopt);
+  filter_position_.out << line_ << '\n';
+  ++position_rows_;
+  filter_position_.check();
 }
 
 void ReplayOutputs::on_camera_pose(const CameraFrame& frame, const PoseEstimate& camera) {
@@ -144,8 +177,8 @@ void ReplayOutputs::on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::V
 void ReplayOutputs::write_filter_row(TimestampNs t, const FilterRow& r) {
   write_tum_row(filter_tum_.out, t, r.pose);
   line_ = std::to_string(t);
-  for (int i = 0; i < fusion::kErrorDim; ++i)
-    for (int j = i; j < fusion::kErrorDim; ++j)
+  for (int i = 0; i < fusion::kCoreDim; ++i)
+    for (int j = i; j < fusion::kCoreDim; ++j)
       fmt::format_to(std::back_inserter(line_), ",{}", r.state.P(i, j));
   filter_cov_.out << line_ << '\n';
   const auto& x = r.state.x;
@@ -161,7 +194,8 @@ void ReplayOutputs::finish() {
   filter_.flush();
   camera_.flush();
   gnss_.flush();
-  for (File* f : {&filter_tum_, &filter_cov_, &filter_state_, &camera_tum_, &gnss_tum_}) {
+  for (File* f : {&filter_tum_, &filter_cov_, &filter_state_, &camera_tum_, &gnss_tum_,
+                  &filter_position_}) {
     f->out.close();
     f->check();
   }

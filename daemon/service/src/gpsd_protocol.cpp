@@ -143,7 +143,9 @@ void GpsdProtocol::publish(const FusedState& state) {
   for (GpsdSession* c : targets) {
     const GpsdWatch& w = c->watch();
     if (w.json) {
-      if (!json_frame) json_frame = make_frame_of(tpv_json(s) + "\r\n" + att_json(s) + "\r\n");
+      if (!json_frame)  // no ATT for a position-only pose (before initialisation)
+        json_frame = make_frame_of(tpv_json(s) + "\r\n" +
+                                   (s.pose.orientation_valid ? att_json(s) + "\r\n" : ""));
       if (!c->link().send(json_frame)) continue;
       if (w.ext) {
         if (!ext_frame) ext_frame = make_line(geopose_json(s));

@@ -35,6 +35,14 @@ struct PoseEstimate {
   std::uint64_t keyframe_id = 0;        ///< for kKeyframe
   std::uint32_t revision = 0;           ///< for kKeyframe: bumped when re-estimated
   bool initialised = false;             ///< the filter has a full (yaw-observed) state
+  /// Which parts are valid (issue 11, "no silent gaps"): the position always; the
+  /// velocity when v_WX is set; the orientation when this is true. Before the filter is
+  /// initialised it reports the body's position and velocity from GNSS alone, with
+  /// orientation_valid false: then q_WX is the identity and the covariance's orientation
+  /// rows and columns are zero (meaningless); its position block is valid.
+  bool orientation_valid = true;
+  /// Covariance of v_WX in W [m^2/s^2], when known.
+  std::optional<Eigen::Matrix3d> v_covariance;
 };
 
 }  // namespace geoposed

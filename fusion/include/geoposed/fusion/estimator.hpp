@@ -94,6 +94,10 @@ class Estimator {
   std::optional<FilterState> state_at(TimestampNs t, double max_extrapolation_s = 0.1) const;
   /// The pose estimate of B at the latest sample: p, q, v and the 6x6 [dp, dtheta] cov.
   PoseEstimate pose_estimate() const;
+  /// Before initialisation: the body's position and velocity from the latest usable GNSS
+  /// fix alone (gnss_only_estimate.hpp; orientation not valid). Empty before the first
+  /// fix and once initialised (pose_estimate() then has everything).
+  std::optional<PoseEstimate> position_estimate() const;
   static PoseEstimate to_pose_estimate(const FilterState& s, bool initialised);
 
   const EstimatorCounters& counters() const { return counters_; }
@@ -168,6 +172,7 @@ class Estimator {
   std::optional<double> field_norm_uT_, field_incl_rad_;
   const char* init_method_ = "";
   std::optional<YawResetEvent> last_yaw_reset_;
+  std::optional<GnssMeasurement> pre_init_fix_;  ///< the latest fix before initialisation
   MagCalibrator mag_cal_;
   int gsf_updates_checked_ = 0;
   std::optional<TimestampNs> yaw_failure_since_;  ///< the GSF disagrees since then

@@ -30,6 +30,11 @@ struct GnssTuning {
   double uere_m = 4.0;             ///< user-equivalent range error for DOP-based sigma
   double default_sigma_h_m = 5.0;  ///< without covariance and DOPs
   double default_sigma_v_m = 10.0;
+  /// VDOP / HDOP assumed for a fix with HDOP but neither a covariance nor VDOP (the
+  /// drivers' UereTable::vertical_to_horizontal): vertical sigma = this * hdop * uere
+  /// against hdop * uere / sqrt(2) per horizontal axis, 2.3x. The GPS SPS Performance
+  /// Standard's global 95 % figures give a vertical/horizontal ratio of 1.7 (15 m / 9 m).
+  double vdop_per_hdop = 1.6;
   double min_sigma_m = 0.01;  ///< floor per axis
   double max_hdop = 10.0;     ///< above: rejected
   int min_satellites = 4;     ///< below (when known): rejected
@@ -41,8 +46,16 @@ struct GnssTuning {
   double min_speed_for_velocity_mps = 0.0;
   /// Correlation time of the receiver's position error [s] (multipath, atmosphere): a
   /// fix dt after the previous one has its covariance scaled by max(1, this / dt).
-  /// 0 treats fixes as independent.
+  /// 0 treats fixes as independent. With vertical_bias_fraction > 0 only the horizontal.
   double error_correlation_s = 40.0;
+  /// Share of the reported vertical sigma that is the receiver's slowly varying error
+  /// (atmosphere, multipath), estimated as the Gauss-Markov state c_U instead of
+  /// de-weighting: sigma_c = this * sigma_v, white sigma = sqrt(1 - this^2) sigma_v.
+  /// 0: no state, the vertical de-weighted like the horizontal (docs/fusion.md,
+  /// "Vertical channel").
+  double vertical_bias_fraction = 0.8;
+  /// Correlation time of c_U [s] (issue 11: 20-300 s for consumer receivers).
+  double vertical_bias_tau_s = 60.0;
 };
 
 enum class GnssRejectReason { kNone, kNoFix, kQuality, kHdop, kSatellites, kNonFinite };

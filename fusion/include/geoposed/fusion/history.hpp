@@ -49,6 +49,7 @@ class RingBuffer {
 struct FilterAux {
   int gnss_consecutive_rejections = 0;
   std::optional<TimestampNs> last_gnss_t_ns;  ///< the previous GNSS position applied
+  std::optional<TimestampNs> last_gnss_height_t_ns;  ///< ... the previous 3D one (c_U's time)
 };
 
 /// The latest outcome of one measurement's update (kept so that re-processing a

@@ -2,13 +2,16 @@
 // The filter state: nominal state, error-state layout and covariance.
 //
 // Conventions (docs/conventions.md, "Error-state conventions"; docs/fusion.md):
-//   error order [dp, dtheta, dv, db_g, db_a], 15 dims;
+//   error order [dp, dtheta, dv, db_g, db_a | dc_U], 15 + 1 dims;
 //   dp = p_true - p_est in W, dv likewise, db = b_true - b_est;
+//   dc_U = c_true - c_est: the GNSS receiver's vertical error (a Gauss-Markov state).
 //   orientation error in the body frame: q_WB_true = q_WB_est * Exp(dtheta).
 // W is ENU at the session origin, B the IMU frame.
 //
-// Room for more states: extra error states (camera extrinsics, time offset) are appended
-// after kBa; code indexes blocks only through the ErrorIndex constants, never literals.
+// Extra states are appended after the IMU core (kCore); code indexes blocks only through
+// the ErrorIndex constants, never literals. The first extra state is the GNSS vertical
+// error c_U (docs/fusion.md, "Vertical channel"); files and NEES that describe the IMU
+// core (filter_cov.csv, bench's 15-dof NEES) use the first kCore dims.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -24,11 +27,15 @@ struct ErrorIndex {
   static constexpr int kV = 6;      ///< velocity error dv (W)
   static constexpr int kBg = 9;     ///< gyroscope bias error
   static constexpr int kBa = 12;    ///< accelerometer bias error
-  static constexpr int kCore = 15;  ///< end of the IMU core; extra states would start here
+  static constexpr int kCore = 15;  ///< end of the IMU core; extra states start here
+  static constexpr int kGnssBiasU = 15;  ///< GNSS vertical error c_U [m] (1 dim)
+  static constexpr int kEnd = 16;        ///< end of the error state
 };
 
 /// Dimension of the error state.
-inline constexpr int kErrorDim = ErrorIndex::kCore;
+inline constexpr int kErrorDim = ErrorIndex::kEnd;
+/// Dimension of the IMU core [dp, dtheta, dv, db_g, db_a] (what the replay files hold).
+inline constexpr int kCoreDim = ErrorIndex::kCore;
 
 using ErrorVector = Eigen::Matrix<double, kErrorDim, 1>;
 using ErrorCovariance = Eigen::Matrix<double, kErrorDim, kErrorDim>;
@@ -42,6 +49,9 @@ struct NominalState {
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
   Eigen::Vector3d b_g = Eigen::Vector3d::Zero();  ///< gyroscope bias [rad/s]
   Eigen::Vector3d b_a = Eigen::Vector3d::Zero();  ///< accelerometer bias [m/s^2]
+  /// The GNSS receiver's current vertical position error [m] (reported height = true
+  /// antenna height + c_gnss_U + white noise): a first-order Gauss-Markov process.
+  double c_gnss_U = 0.0;
 };
 
 /// Nominal state and the covariance of its error state.
@@ -51,7 +61,7 @@ struct FilterState {
   ErrorCovariance P = ErrorCovariance::Identity();
 };
 
-/// x <- x (+) dx: p += dp, v += dv, q = q * Exp(dtheta), b += db.
+/// x <- x (+) dx: p += dp, v += dv, q = q * Exp(dtheta), b += db, c_U += dc_U.
 void inject_error(NominalState& x, const ErrorVector& dx);
 
 /// The error that takes `estimate` to `truth` (truth = estimate (+) error), in the

@@ -34,6 +34,14 @@ class PublishingSink : public pipeline::PoseSink, public pipeline::SlamSink {
     last_body_t_ = body.t_ns;
     publisher_.publish(body);
   }
+  /// Before initialisation: position and velocity only (Pose.validity), on the same
+  /// strictly increasing POSE stream.
+  void on_position_estimate(const PoseEstimate& body) override {
+    notifier_.watchdog();
+    if (last_body_t_ && body.t_ns <= *last_body_t_) return;
+    last_body_t_ = body.t_ns;
+    publisher_.publish(body);
+  }
   void on_camera_pose(const CameraFrame&, const PoseEstimate& camera) override {
     publisher_.publish(camera);
   }

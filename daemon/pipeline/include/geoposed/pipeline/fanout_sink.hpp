@@ -20,6 +20,9 @@ class FanoutSink : public PoseSink {
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p) override {
     for (PoseSink* s : sinks_) s->on_gnss_fix(fix, p);
   }
+  void on_position_estimate(const PoseEstimate& b) override {
+    for (PoseSink* s : sinks_) s->on_position_estimate(b);
+  }
   void on_unposed_frame(const CameraFrame& f, TimestampNs t_imu) override {
     for (PoseSink* s : sinks_) s->on_unposed_frame(f, t_imu);
   }

@@ -3,6 +3,8 @@
 //
 // It owns the NMEA epoch assembler (sentences -> GNSS fixes) and the estimator, feeds
 // them every sample in the order given, and reports what comes out to a PoseSink:
+// before the filter is initialised, the body's GNSS-only position and velocity at every
+// usable fix (on_position_estimate); once initialised,
 // the fused body pose at every camera frame time and at every GNSS fix (and, with
 // FusionStageConfig::pose_at_imu, at every IMU sample; with pose_rate_hz, on a regular
 // grid), the camera pose for every
@@ -40,6 +42,11 @@ class PoseSink {
   /// A completed GNSS fix; `p_W_antenna` is set when it has a position.
   virtual void on_gnss_fix(const GnssFix& fix,
                            const std::optional<Eigen::Vector3d>& p_W_antenna) = 0;
+  /// Before the filter is initialised: the body's position and velocity from GNSS alone
+  /// (PoseEstimate::orientation_valid false), at every usable fix from the first on
+  /// (issue 11, "no silent gaps"). Ignored unless a sink wants it.
+  virtual void on_position_estimate(const PoseEstimate& body) { (void)body; }
+
   /// While the filter has no pose (not initialised: e.g. no GNSS yet), each camera frame
   /// (exposed at t_imu on the session clock) and each IMU sample, for SLAM's vision-only
   /// start. Nothing once the filter is initialised.
@@ -95,6 +102,7 @@ struct FusionStageStats {
   std::uint64_t frames = 0;        ///< camera frames seen
   std::uint64_t frames_posed = 0;  ///< frames with a camera pose (filter initialised)
   std::uint64_t filter_poses = 0;
+  std::uint64_t position_estimates = 0;  ///< position/velocity-only, before initialisation
 };
 
 class FusionStage {

@@ -1,7 +1,9 @@
 #pragma once
 // ReplayOutputs: the PoseSink that writes a replay's result files (../shared/spec/cli.md):
 // filter.tum + filter_cov.csv + filter_state.csv, camera.tum, gnss.tum (keyframes.tum and
-// summary.json are written by the replay runner).
+// summary.json are written by the replay runner), and filter_position.csv: the body's
+// position and velocity from GNSS alone before the filter is initialised (filter.tum holds
+// full poses T_W_B only, as the spec says; docs/fusion.md, "No silent gaps").
 //
 // The files are opened at the start and written as rows come, through one ReorderBuffer
 // per file: GNSS fix poses are produced late (up to the estimator's history), so each
@@ -48,6 +50,8 @@ class ReplayOutputs : public PoseSink, public SlamSink {
                      const std::optional<PoseEstimate>& slam_camera) override;
   /// Keeps each keyframe's latest pose (keyframes.tum itself is written by the runner).
   void on_keyframe(const PoseEstimate& keyframe) override;
+  /// filter_position.csv (rows come in fix order, i.e. time order: written at once).
+  void on_position_estimate(const PoseEstimate& body) override;
 
   /// End of input: writes the rows still held and closes the files. Throws InputError
   /// when a write failed.
@@ -60,6 +64,7 @@ class ReplayOutputs : public PoseSink, public SlamSink {
   /// (after finish()).
   std::size_t camera_rows_reanchored() const { return camera_reanchored_rows_; }
   std::size_t gnss_rows() const { return gnss_rows_; }
+  std::size_t position_rows() const { return position_rows_; }
   /// Rows that came later than the window (written out of time order), all files.
   std::uint64_t late_rows() const;
   /// The most rows held at once by any one file's buffer.
@@ -92,12 +97,12 @@ class ReplayOutputs : public PoseSink, public SlamSink {
   std::map<TimestampNs, Pose> keyframe_pose_;  ///< latest T_W_C per keyframe (by time)
   std::filesystem::path camera_final_path_;
 
-  File filter_tum_, filter_cov_, filter_state_, camera_tum_, gnss_tum_;  // camera_tum_: camera_live.tum with SLAM
+  File filter_tum_, filter_cov_, filter_state_, camera_tum_, gnss_tum_, filter_position_;  // camera_tum_: camera_live.tum with SLAM
   ReorderBuffer<FilterRow> filter_;
   ReorderBuffer<Pose> camera_, gnss_;
   bool camera_from_slam_ = false;
   std::size_t filter_rows_ = 0, camera_rows_ = 0, gnss_rows_ = 0, camera_slam_rows_ = 0;
-  std::size_t camera_reanchored_rows_ = 0;
+  std::size_t camera_reanchored_rows_ = 0, position_rows_ = 0;
   std::string line_;  // scratch
 };
 
