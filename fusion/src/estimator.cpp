@@ -79,7 +79,12 @@ void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, const YawReset
   loosen(ErrorIndex::kBg, init.gyro_bias);
   loosen(ErrorIndex::kBa, std::max(c.accel_bias_sigma, init.accel_bias));
   loosen(ErrorIndex::kV, c.velocity_sigma_mps);
+  // The height's correlation with the GNSS vertical error state is not the yaw's doing:
+  // kept (the pair's block only gains variance on the diagonal, so P stays PSD).
+  constexpr int kU = ErrorIndex::kP + 2, kC = ErrorIndex::kGnssBiasU;
+  const double P_uc = P(kU, kC);
   loosen(ErrorIndex::kP, c.position_sigma_m);
+  P(kU, kC) = P(kC, kU) = P_uc;
   symmetrize(st.P);
 }
 
@@ -176,6 +181,7 @@ void Estimator::add_imu(const ImuSample& s) {
     last_imu_ = s;
     if (std::optional<FilterState> st = initializer_.try_initialise(s, detector_)) {
       start(*st, s);
+      seed_from_initial_fix(*initializer_.last_fix());
       init_method_ = initializer_.method();
       if (!field_norm_uT_) field_norm_uT_ = initializer_.field_norm_uT();
       if (!field_incl_rad_) field_incl_rad_ = initializer_.field_inclination_rad();
@@ -360,6 +366,19 @@ void Estimator::initialise(const FilterState& state, const ImuSample& imu) {
   start(state, s);
   initializer_.set_gsf_tilt(state.x.q_WB);
   init_method_ = "explicit";
+}
+
+void Estimator::seed_from_initial_fix(const GnssMeasurement& fix) {
+  // The initial position is this fix's: it counts as the previous fix applied (the next
+  // one is de-weighted for the time since it), and its height carried c_U.
+  HistoryEntry& e = history_.back();
+  e.aux.last_gnss_t_ns = fix.t_ns;
+  if (fix.position.horizontal_only || !(config_.gnss.vertical_bias_fraction > 0.0)) return;
+  const GnssErrorSplit split{config_.gnss.error_correlation_s,
+                             config_.gnss.vertical_bias_fraction,
+                             config_.gnss.vertical_bias_tau_s};
+  seed_vertical_bias(e.state, vertical_bias_sigma(fix.position, split));
+  e.aux.last_gnss_height_t_ns = fix.t_ns;
 }
 
 void Estimator::start(const FilterState& st, const ImuSample& imu) {

@@ -45,7 +45,7 @@ GnssPositionMeasurement white_part(const GnssPositionMeasurement& z, std::option
     out.cov_W *= s_h;
     return out;
   }
-  const Eigen::Vector3d d(std::sqrt(s_h), std::sqrt(s_h), std::sqrt(1.0 - f * f));
+  const Eigen::Vector3d d(std::sqrt(s_h), std::sqrt(s_h), std::sqrt((1.0 - f * f) * s_h));
   out.cov_W = d.asDiagonal() * z.cov_W * d.asDiagonal();
   return out;
 }
@@ -70,6 +70,18 @@ void propagate_vertical_bias(FilterState& st, std::optional<double> dt_s, double
   st.P.row(c) *= phi;
   st.P.col(c) *= phi;
   st.P(c, c) += sigma_m * sigma_m * (1.0 - phi * phi);
+}
+
+void seed_vertical_bias(FilterState& st, double sigma_m) {
+  constexpr int c = ErrorIndex::kGnssBiasU, u = ErrorIndex::kP + 2;
+  const double var = sigma_m * sigma_m;
+  st.x.c_gnss_U = 0.0;
+  st.P.row(c).setZero();
+  st.P.col(c).setZero();
+  st.P(c, c) = var;
+  // The initial height variance includes the fix's (>= var): [P_uu, -var; -var, var] is PSD.
+  st.P(u, u) = std::max(st.P(u, u), var);
+  st.P(u, c) = st.P(c, u) = -var;
 }
 
 }  // namespace geoposed::fusion

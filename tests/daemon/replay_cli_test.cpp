@@ -372,7 +372,7 @@ TEST_F(ReplayCli, ServesPosesOnItsSocketThatEqualFilterTum) {
       "' --no-slam --speed 3 --out '" + (dir / "o").string() + "' --socket '" + sock +
       "' > /dev/null & " + "for i in $(seq 50); do [ -S '" + sock +
       "' ] && break; sleep 0.1; done; '" + GEOPOSECTL_BINARY + "' --socket '" + sock +
-      "' watch --json --count 5; rc=$?; wait; exit $rc";
+      "' watch --json --count 100; rc=$?; wait; exit $rc";
   const auto r = run({"/bin/sh", "-c", script});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto filter = read_tum(dir / "o" / "filter.tum");
@@ -383,6 +383,8 @@ TEST_F(ReplayCli, ServesPosesOnItsSocketThatEqualFilterTum) {
   while (std::getline(lines, line)) {
     const json pose = json::parse(line);
     if (pose["source"] != "filter" || pose["frame"] != "body") continue;
+    // Position-only poses before initialisation go to filter_position.csv, not filter.tum.
+    if (pose.contains("valid") && !pose["valid"]["orientation"].get<bool>()) continue;
     const TimestampNs t = pose["t_ns"].get<TimestampNs>();
     const auto it = std::find_if(filter.begin(), filter.end(),
                                  [&](const StampedPose& p) { return p.t_ns == t; });

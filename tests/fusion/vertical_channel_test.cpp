@@ -11,7 +11,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/Eigenvalues>
+
 #include "geoposed/fusion/estimator.hpp"
+#include "geoposed/fusion/gnss_position_update.hpp"
 #include "synthetic.hpp"
 
 namespace geoposed::fusion {
@@ -159,6 +162,39 @@ TEST(VerticalChannel, BiasedAccelerometerAndGaussMarkovGnssHeightStayBounded) {
     EXPECT_GT(now.mean_nees_c, 0.1) << seed;
     EXPECT_LT(now.mean_nees_c, 3.0) << seed;
   }
+}
+
+}  // namespace
+}  // namespace geoposed::fusion
+
+namespace geoposed::fusion {
+namespace {
+
+// The initialiser takes the position from a fix: its height error holds that fix's c_U.
+// A second fix with the same c_U (the GM error has not moved) then adds only its white
+// part: the height variance must come out as f^2 sv^2 + (1 - f^2) sv^2 / 2 (one shared
+// error counted once), not sv^2 / 2 (two independent fixes), which is what seeding c_U
+// uncorrelated with the height gave (the overconfidence in the first seconds).
+TEST(VerticalChannel, TheInitialFixsErrorIsCountedOnce) {
+  const GnssErrorSplit split{0.0, 0.8, 60.0};
+  const double sv = 3.0, f = split.vertical_bias_fraction;
+  GnssPositionMeasurement z;
+  z.cov_W = Eigen::Vector3d(1.0, 1.0, sv * sv).asDiagonal();
+  FilterState st;
+  st.P = testing::initial_covariance(Eigen::Quaterniond::Identity());
+  st.P.block<3, 3>(ErrorIndex::kP, ErrorIndex::kP) = z.cov_W;  // p_WB from the fix
+  seed_vertical_bias(st, vertical_bias_sigma(z, split));
+  constexpr int u = ErrorIndex::kP + 2, c = ErrorIndex::kGnssBiasU;
+  EXPECT_NEAR(st.P(c, c), f * f * sv * sv, 1e-12);
+  EXPECT_NEAR(st.P(u, c), -f * f * sv * sv, 1e-12);
+  EXPECT_GE(Eigen::SelfAdjointEigenSolver<ErrorCovariance>(st.P).eigenvalues().minCoeff(), -1e-12);
+
+  propagate_vertical_bias(st, 0.0, vertical_bias_sigma(z, split), split.vertical_bias_tau_s);
+  const GnssPositionMeasurement w = white_part(z, 0.0, split);
+  const UpdateOutcome o =
+      ekf_update(st.x, st.P, linearize_gnss_position(st.x, Eigen::Vector3d::Zero(), w), 0.0);
+  ASSERT_EQ(o.status, UpdateStatus::kAccepted);
+  EXPECT_NEAR(st.P(u, u), f * f * sv * sv + (1 - f * f) * sv * sv / 2, 1e-6);
 }
 
 }  // namespace

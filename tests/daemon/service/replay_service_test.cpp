@@ -25,6 +25,7 @@
 #include <cmath>
 #include <csignal>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <nlohmann/json.hpp>
@@ -123,7 +124,8 @@ testing::TempDir* ReplayService::dir_ = nullptr;
 
 struct Received {
   std::vector<v1::Envelope> all;  // every published (sequence > 0) envelope
-  std::vector<v1::Pose> poses;    // body poses
+  std::vector<v1::Pose> poses;    // full body poses (filter.tum rows)
+  std::vector<v1::Pose> position_only;  // before initialisation (filter_position.csv rows)
   std::uint64_t dropped = 0;
   std::string error;
 };
@@ -172,7 +174,11 @@ class StreamReaders {
         }
         if (e->sequence() > 0) g.all.push_back(*e);
         if (e->has_drop_notice()) g.dropped += e->drop_notice().dropped();
-        if (e->has_pose() && e->pose().frame() == v1::FRAME_BODY) g.poses.push_back(e->pose());
+        if (e->has_pose() && e->pose().frame() == v1::FRAME_BODY) {
+          const v1::Pose& p = e->pose();
+          const bool full = !p.has_validity() || p.validity().orientation();
+          (full ? g.poses : g.position_only).push_back(p);
+        }
       }
     } catch (const std::exception& ex) {
       g.error = ex.what();
@@ -354,6 +360,13 @@ TEST_F(ReplayService, SocketActivatedReplayServesSixteenClientsTheWholeStream) {
     }
     // ... and none missing.
     for (TimestampNs t : imu_pose_times) ASSERT_TRUE(seen.count(t)) << "missing pose at " << t;
+    // Position-only poses (from the first fix, before the filter is initialised) come
+    // before every full one, with their position valid and orientation not.
+    for (const v1::Pose& p : g.position_only) {
+      EXPECT_LT(p.t_ns(), g.poses.front().t_ns());
+      EXPECT_TRUE(p.validity().position());
+      EXPECT_FALSE(p.initialised());
+    }
   }
 
   // The stalled client reads now: it lost its oldest frames, is told how many, and then
@@ -506,6 +519,23 @@ class ReplayGpsd : public ReplayService {
       R_B_D = cam->T_cam_imu.linear().transpose() * R_C_D;
     }
     expected_.clear();
+    // Before initialisation the endpoint reports the position-only estimates (TPV without
+    // ATT): filter_position.csv's rows, all before filter.tum's first.
+    {
+      std::istringstream rows(testing::read_file(work_ / "out" / "filter_position.csv"));
+      for (std::string line; std::getline(rows, line);) {
+        if (line.empty() || line[0] == '#') continue;
+        std::vector<std::string> f;
+        std::stringstream ss(line);
+        for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+        if (f.size() < 4) continue;
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        expected_.push_back({std::stoll(f[0]),
+                             W.to_geodetic(Eigen::Vector3d(std::stod(f[1]), std::stod(f[2]),
+                                                           std::stod(f[3]))),
+                             nan, nan, nan});
+      }
+    }
     for (const StampedPose& r : read_tum(work_ / "out" / "filter.tum")) {
       Expected e;
       e.t_ns = r.t_ns;

@@ -151,6 +151,9 @@ class Estimator {
   static Outcome to_outcome(const UpdateOutcome& u);
   bool imu_sane(const ImuSample& s);
   void start(const FilterState& st, const ImuSample& imu);
+  /// After start() from the initialiser: the fix it took the position from (previous fix
+  /// for the de-weighting; c_U's variance and its correlation with the height).
+  void seed_from_initial_fix(const GnssMeasurement& fix);
   void prune();
   void check_yaw_reset();
   double declination_for_mag() const;

@@ -50,7 +50,8 @@ struct GnssTuning {
   double error_correlation_s = 40.0;
   /// Share of the reported vertical sigma that is the receiver's slowly varying error
   /// (atmosphere, multipath), estimated as the Gauss-Markov state c_U instead of
-  /// de-weighting: sigma_c = this * sigma_v, white sigma = sqrt(1 - this^2) sigma_v.
+  /// de-weighting: sigma_c = this * sigma_v; the rest, sqrt(1 - this^2) sigma_v, is
+  /// de-weighted like the horizontal (error_correlation_s).
   /// 0: no state, the vertical de-weighted like the horizontal (docs/fusion.md,
   /// "Vertical channel").
   double vertical_bias_fraction = 0.8;

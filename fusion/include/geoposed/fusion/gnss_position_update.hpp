@@ -39,16 +39,19 @@ Linearization<2> linearize_gnss_position_horizontal(const NominalState& x,
 ///    the time since the previous fix (de-weighting for the correlation).
 ///  - Vertical: a share `bias_fraction^2` of the reported vertical variance is the
 ///    Gauss-Markov state c_U (correlation time tau_v, stationary sigma
-///    bias_fraction * sigma_v); the rest, (1 - bias_fraction^2) sigma_v^2, is the white
-///    measurement noise, not de-weighted. bias_fraction = 0: no state, and the vertical
-///    is de-weighted like the horizontal (the model before the state existed).
+///    bias_fraction * sigma_v); the rest, (1 - bias_fraction^2) sigma_v^2, is the
+///    measurement noise, de-weighted like the horizontal by max(1, tau_h / dt): it is not
+///    white either (multipath from reflected satellites comes and goes over seconds to
+///    tens of seconds); counted as white it let one multipath jump set the vertical
+///    velocity and accelerometer bias. bias_fraction = 0: no state, and the whole
+///    vertical is de-weighted (the model before the state existed).
 struct GnssErrorSplit {
   double horizontal_correlation_s = 40.0;  ///< tau_h; 0: fixes independent
   double vertical_bias_fraction = 0.8;
   double vertical_bias_tau_s = 60.0;
 };
 
-/// The measurement with its covariance reduced to the white part (split above); dt_s
+/// The measurement with its covariance reduced to the part not in c_U (split above); dt_s
 /// since the previous fix, empty for the first.
 GnssPositionMeasurement white_part(const GnssPositionMeasurement& z, std::optional<double> dt_s,
                                    const GnssErrorSplit& split);
@@ -62,5 +65,12 @@ double vertical_bias_sigma(const GnssPositionMeasurement& z, const GnssErrorSpli
 /// uncorrelated with the rest.
 void propagate_vertical_bias(FilterState& st, std::optional<double> dt_s, double sigma_m,
                              double tau_s);
+
+/// For a state whose position was initialised from the 3D fix `z` (p_WB = z.p_WA - R p_BA):
+/// c_U = 0 with variance sigma_m^2 and, since that fix's height carried the receiver's
+/// error, dp_U = -(c_U + white): the cross-covariance P(dp_U, dc_U) = -sigma_m^2 (the
+/// initial height and c_U are not independent; without it the next fix, which carries
+/// nearly the same c_U, would count as new information on the height).
+void seed_vertical_bias(FilterState& st, double sigma_m);
 
 }  // namespace geoposed::fusion

@@ -102,6 +102,9 @@ class Initializer {
     if (!gsf_.tilt_set()) gsf_.set_tilt(q_WB.conjugate() * Eigen::Vector3d::UnitZ());
   }
   const YawGsf& gsf() const { return gsf_; }
+  /// The latest usable fix: after try_initialise() succeeded, the one whose position the
+  /// state took (its error is in the initial position, and so correlated with later fixes).
+  const std::optional<GnssMeasurement>& last_fix() const { return last_fix_; }
 
  private:
   InitializerConfig config_;
