@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "geoposed/fusion/chi_square.hpp"
+#include "geoposed/fusion/gnss_only_estimate.hpp"
 #include "geoposed/fusion/gnss_position_update.hpp"
 #include "geoposed/fusion/gnss_velocity_update.hpp"
 #include "geoposed/fusion/mag_heading_update.hpp"
@@ -96,7 +97,12 @@ void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, const YawReset
   loosen(ErrorIndex::kBg, init.gyro_bias);
   loosen(ErrorIndex::kBa, std::max(c.accel_bias_sigma, init.accel_bias));
   loosen(ErrorIndex::kV, c.velocity_sigma_mps);
+  // The height's correlation with the GNSS vertical error state is not the yaw's doing:
+  // kept (the pair's block only gains variance on the diagonal, so P stays PSD).
+  constexpr int kU = ErrorIndex::kP + 2, kC = ErrorIndex::kGnssBiasU;
+  const double P_uc = P(kU, kC);
   loosen(ErrorIndex::kP, c.position_sigma_m);
+  P(kU, kC) = P(kC, kU) = P_uc;
   symmetrize(st.P);
 }
 
@@ -207,6 +213,7 @@ void Estimator::add_imu(const ImuSample& s) {
     if (std::optional<FilterState> st = initializer_.try_initialise(s, detector_)) {
       yaw_aligned_ = initializer_.aligned();
       start(*st, s);
+      seed_from_initial_fix(*initializer_.last_fix());
       init_method_ = initializer_.method();
       if (!field_norm_uT_) field_norm_uT_ = initializer_.field_norm_uT();
       if (!field_incl_rad_) field_incl_rad_ = initializer_.field_inclination_rad();
@@ -322,6 +329,7 @@ void Estimator::add_gnss(const GnssMeasurement& m) {
   initializer_.add_gnss(m);  // before and after initialisation: the yaw GSF
   if (!running()) {
     ++counters_.measurements_before_init;
+    if (!pre_init_fix_ || m.t_ns >= pre_init_fix_->t_ns) pre_init_fix_ = m;
     return;
   }
   Queued q;
@@ -422,6 +430,19 @@ void Estimator::initialise(const FilterState& state, const ImuSample& imu) {
   start(state, s);
   initializer_.set_gsf_tilt(state.x.q_WB);
   init_method_ = "explicit";
+}
+
+void Estimator::seed_from_initial_fix(const GnssMeasurement& fix) {
+  // The initial position is this fix's: it counts as the previous fix applied (the next
+  // one is de-weighted for the time since it), and its height carried c_U.
+  HistoryEntry& e = history_.back();
+  e.aux.last_gnss_t_ns = fix.t_ns;
+  if (fix.position.horizontal_only || !(config_.gnss.vertical_bias_fraction > 0.0)) return;
+  const GnssErrorSplit split{config_.gnss.error_correlation_s,
+                             config_.gnss.vertical_bias_fraction,
+                             config_.gnss.vertical_bias_tau_s};
+  seed_vertical_bias(e.state, vertical_bias_sigma(fix.position, split));
+  e.aux.last_gnss_height_t_ns = fix.t_ns;
 }
 
 void Estimator::start(const FilterState& st, const ImuSample& imu) {
@@ -593,15 +614,25 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
         config_.gating.gnss_force_after_rejections > 0 &&
         aux.gnss_consecutive_rejections >= config_.gating.gnss_force_after_rejections;
     // Time-correlated receiver error: fixes closer together than the error's correlation
-    // time carry less than independent information; de-weight each by the time since the
-    // previous fix applied, so that one correlation time counts about once. (Applied in
-    // time order, also on re-processing, so arrival order does not matter.)
-    GnssPositionMeasurement pos = g->position;
-    if (config_.gnss.error_correlation_s > 0.0 && aux.last_gnss_t_ns) {
-      const double dt = std::max(to_seconds(q.t_ns - *aux.last_gnss_t_ns), 0.05);
-      pos.cov_W *= std::max(1.0, config_.gnss.error_correlation_s / dt);
-    }
+    // time carry less than independent information; de-weight each (horizontally) by the
+    // time since the previous fix applied, so that one correlation time counts about once.
+    // (Applied in time order, also on re-processing, so arrival order does not matter.)
+    // The vertical's correlated part is the state c_U instead (propagated here, to this
+    // fix's time, since the last 3D fix; gnss_position_update.hpp).
+    const GnssErrorSplit split{config_.gnss.error_correlation_s,
+                               config_.gnss.vertical_bias_fraction,
+                               config_.gnss.vertical_bias_tau_s};
+    const auto since = [&](const std::optional<TimestampNs>& t0) -> std::optional<double> {
+      if (!t0) return std::nullopt;
+      return to_seconds(q.t_ns - *t0);
+    };
+    const GnssPositionMeasurement pos = white_part(g->position, since(aux.last_gnss_t_ns), split);
     aux.last_gnss_t_ns = q.t_ns;
+    if (!g->position.horizontal_only && split.vertical_bias_fraction > 0.0) {
+      propagate_vertical_bias(st, since(aux.last_gnss_height_t_ns),
+                              vertical_bias_sigma(g->position, split), split.vertical_bias_tau_s);
+      aux.last_gnss_height_t_ns = q.t_ns;
+    }
     UpdateOutcome u;
     const ErrorCovariance Pi_held = aux.yaw_held ? yaw_held_projection(st.x) : ErrorCovariance();
     const ErrorCovariance* held = aux.yaw_held ? &Pi_held : nullptr;
@@ -726,8 +757,15 @@ PoseEstimate Estimator::to_pose_estimate(const FilterState& s, bool initialised)
   e.q_WX = s.x.q_WB;
   e.v_WX = s.x.v_WB;
   e.covariance = s.P.topLeftCorner<6, 6>();
+  e.v_covariance = s.P.block<3, 3>(ErrorIndex::kV, ErrorIndex::kV);
   e.initialised = initialised;
+  e.orientation_valid = initialised;
   return e;
+}
+
+std::optional<PoseEstimate> Estimator::position_estimate() const {
+  if (initialised() || !pre_init_fix_) return std::nullopt;
+  return gnss_only_estimate(*pre_init_fix_, config_.p_BA);
 }
 
 PoseEstimate Estimator::pose_estimate() const {

@@ -54,6 +54,8 @@ struct FilterAux {
   /// covariance is propagated and used, its value not corrected), until the alignment
   /// (the GSF's yaw, or the heading bringing its sigma below gsf_max_sigma_rad).
   bool yaw_held = false;
+
+  std::optional<TimestampNs> last_gnss_height_t_ns;  ///< ... the previous 3D one (c_U's time)
 };
 
 /// The latest outcome of one measurement's update (kept so that re-processing a
