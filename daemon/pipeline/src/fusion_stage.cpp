@@ -154,8 +154,16 @@ void FusionStage::on_fix(const GnssFix& fix) {
     emit_filter_pose(fix.t_ns);
   } else if (fix.has_position()) {
     // Not initialised (yaw not yet observable): what GNSS determines, from the first fix
-    // on. Only when this fix was usable (else the estimate is an older fix's).
-    const auto e = estimator_->position_estimate();
+    // on. Running unaligned (its yaw held until the calibrated heading or the GSF aligns
+    // it): the filter's own position and velocity at the fix. Not running yet: the fix
+    // alone, only when this fix was usable (else the estimate is an older fix's).
+    std::optional<PoseEstimate> e;
+    if (estimator_->running()) {
+      if (const auto state = estimator_->state_at(fix.t_ns))
+        e = fusion::Estimator::to_pose_estimate(*state, false);
+    } else {
+      e = estimator_->position_estimate();
+    }
     if (e && e->t_ns == fix.t_ns) {
       sink_.on_position_estimate(*e);
       ++stats_.position_estimates;

@@ -104,7 +104,9 @@ class Estimator {
   PoseEstimate pose_estimate() const;
   /// Before initialisation: the body's position and velocity from the latest usable GNSS
   /// fix alone (gnss_only_estimate.hpp; orientation not valid). Empty before the first
-  /// fix and once initialised (pose_estimate() then has everything).
+  /// fix and once initialised (pose_estimate() then has everything). While the filter
+  /// runs unaligned (running() but not initialised()), the filter's own position and
+  /// velocity are better: to_pose_estimate(*state_at(t), false) (what FusionStage sends).
   std::optional<PoseEstimate> position_estimate() const;
   static PoseEstimate to_pose_estimate(const FilterState& s, bool initialised);
 
