@@ -763,8 +763,14 @@ PoseEstimate Estimator::to_pose_estimate(const FilterState& s, bool initialised)
   return e;
 }
 
-std::optional<PoseEstimate> Estimator::position_estimate() const {
-  if (initialised() || !pre_init_fix_) return std::nullopt;
+std::optional<PoseEstimate> Estimator::position_estimate(std::optional<TimestampNs> t) const {
+  if (initialised()) return std::nullopt;
+  if (running()) {  // unaligned: the filter's position and velocity, its orientation not
+    const auto st = t ? state_at(*t) : std::optional<FilterState>(state());
+    if (!st) return std::nullopt;
+    return to_pose_estimate(*st, false);
+  }
+  if (!pre_init_fix_) return std::nullopt;
   return gnss_only_estimate(*pre_init_fix_, config_.p_BA);
 }
 

@@ -128,8 +128,16 @@ class LiveRig {
       << "\n    accelerometer_random_walk: " << num(c.imu0->accelerometer_random_walk)
       << "\n  gnss0: {p_imu_antenna: [" << num(c.gnss0->p_imu_antenna.x()) << ", "
       << num(c.gnss0->p_imu_antenna.y()) << ", " << num(c.gnss0->p_imu_antenna.z()) << "]}\n";
-    if (c.mag0 && c.mag0->declination_deg)
-      y << "  mag0: {declination_deg: " << num(*c.mag0->declination_deg) << "}\n";
+    // The session's magnetometer as its calibration says (the simulator's default sensor
+    // declares its residual hard iron: a calibrated sensor, whose heading is used at once).
+    if (c.mag0 && (c.mag0->declination_deg || c.mag0->hard_iron_sigma_uT)) {
+      y << "  mag0: {";
+      if (c.mag0->declination_deg) y << "declination_deg: " << num(*c.mag0->declination_deg);
+      if (c.mag0->declination_deg && c.mag0->hard_iron_sigma_uT) y << ", ";
+      if (c.mag0->hard_iron_sigma_uT)
+        y << "hard_iron_sigma_uT: " << num(*c.mag0->hard_iron_sigma_uT);
+      y << "}\n";
+    }
     y << "origin: {latitude_deg: " << num(o.latitude_deg)
       << ", longitude_deg: " << num(o.longitude_deg) << ", height_m: " << num(o.height_m) << "}\n"
       << "fusion: {magnetometer: {max_rate_hz: 2}}\n";

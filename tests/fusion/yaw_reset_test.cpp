@@ -159,5 +159,43 @@ TEST(YawReset, AnUnalignedStartHoldsItsYawUntilTheGsfAlignsIt) {
   EXPECT_LT(max_error_after, 15.0 * std::numbers::pi / 180.0);
 }
 
+
+// No silent gaps through an unaligned start: while the yaw is held (nothing initialised,
+// no orientation published) the position estimate is the running filter's own position
+// and velocity with their covariance (IMU between the fixes), not a fix alone: it equals
+// the filter's state, has a velocity, no orientation, and is consistent with the truth.
+TEST(YawReset, WhileUnalignedThePositionEstimateIsTheFiltersOwn) {
+  auto [sc, cfg] = testing::magnetometer_free_circle(60.0, 31);
+  cfg.mag.enabled = true;  // a calibration awaited that never converges
+  cfg.mag.calibrate = true;
+  Estimator est(cfg);
+  std::size_t held_rows = 0;
+  double worst_nees = 0.0;
+  testing::feed(
+      est, sc, [](std::size_t) { return DurationNs{100'000'000}; },
+      [&](std::size_t k) {
+        if (!est.running() || est.initialised()) return;
+        const TimestampNs t = est.state().x.t_ns;
+        const auto e = est.position_estimate(t);
+        ASSERT_TRUE(e) << "no position while the yaw is held";
+        EXPECT_EQ(e->t_ns, t);
+        EXPECT_FALSE(e->orientation_valid);
+        EXPECT_EQ(e->p_WX, est.state().x.p_WB);
+        ASSERT_TRUE(e->covariance && e->v_WX && e->v_covariance);
+        EXPECT_EQ(*e->v_WX, est.state().x.v_WB);
+        if (to_seconds(t - sc.truth.front().t_ns) > 5.0) {  // after the first fixes
+          const Eigen::Vector3d err = sc.truth[k].p_WB - e->p_WX;
+          worst_nees = std::max(worst_nees,
+                                err.dot(e->covariance->topLeftCorner<3, 3>().ldlt().solve(err)));
+        }
+        ++held_rows;
+      },
+      /*use_mag=*/false);
+  RecordProperty("held_rows", std::to_string(held_rows));
+  RecordProperty("worst_position_nees", std::to_string(worst_nees));
+  EXPECT_GT(held_rows, 20u);
+  EXPECT_LT(worst_nees, 16.27);  // chi2(3) at 0.999
+}
+
 }  // namespace
 }  // namespace geoposed::fusion

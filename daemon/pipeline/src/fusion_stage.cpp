@@ -157,13 +157,7 @@ void FusionStage::on_fix(const GnssFix& fix) {
     // on. Running unaligned (its yaw held until the calibrated heading or the GSF aligns
     // it): the filter's own position and velocity at the fix. Not running yet: the fix
     // alone, only when this fix was usable (else the estimate is an older fix's).
-    std::optional<PoseEstimate> e;
-    if (estimator_->running()) {
-      if (const auto state = estimator_->state_at(fix.t_ns))
-        e = fusion::Estimator::to_pose_estimate(*state, false);
-    } else {
-      e = estimator_->position_estimate();
-    }
+    const auto e = estimator_->position_estimate(fix.t_ns);
     if (e && e->t_ns == fix.t_ns) {
       sink_.on_position_estimate(*e);
       ++stats_.position_estimates;

@@ -141,10 +141,16 @@ GnssCalibration read_gnss(const YamlDoc& d, const YAML::Node& n, const std::stri
 MagCalibration read_mag(const YamlDoc& d, const YAML::Node& n, const std::string& w) {
   MagCalibration m;
   if (n.IsNull()) return m;
-  d.each(n, w, {"declination_deg"}, [&](const std::string& key, const YAML::Node& v) {
-    m.declination_deg = d.number(v, w + "." + key);
-    if (std::abs(*m.declination_deg) > 180) d.fail(v, w + "." + key + ": must be within ±180");
-  });
+  d.each(n, w, {"declination_deg", "hard_iron_sigma_uT"},
+         [&](const std::string& key, const YAML::Node& v) {
+           if (key == "hard_iron_sigma_uT") {  // as in session.yaml: a calibrated sensor
+             m.hard_iron_sigma_uT = d.positive(v, w + "." + key);
+             return;
+           }
+           m.declination_deg = d.number(v, w + "." + key);
+           if (std::abs(*m.declination_deg) > 180)
+             d.fail(v, w + "." + key + ": must be within ±180");
+         });
   return m;
 }
 

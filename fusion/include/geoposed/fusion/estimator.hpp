@@ -102,12 +102,13 @@ class Estimator {
   std::optional<FilterState> state_at(TimestampNs t, double max_extrapolation_s = 0.1) const;
   /// The pose estimate of B at the latest sample: p, q, v and the 6x6 [dp, dtheta] cov.
   PoseEstimate pose_estimate() const;
-  /// Before initialisation: the body's position and velocity from the latest usable GNSS
-  /// fix alone (gnss_only_estimate.hpp; orientation not valid). Empty before the first
-  /// fix and once initialised (pose_estimate() then has everything). While the filter
-  /// runs unaligned (running() but not initialised()), the filter's own position and
-  /// velocity are better: to_pose_estimate(*state_at(t), false) (what FusionStage sends).
-  std::optional<PoseEstimate> position_estimate() const;
+  /// Before initialised(): the body's position and velocity, orientation not valid.
+  /// Not running yet: from the latest usable GNSS fix alone (gnss_only_estimate.hpp; its
+  /// time is the fix's). Running unaligned (an unaligned start, yaw held until the
+  /// calibrated heading or the GSF aligns it): the filter's own position and velocity at
+  /// t (state_at(t); t empty: the latest sample), with their covariance. Empty before the
+  /// first fix and once initialised (pose_estimate() then has everything).
+  std::optional<PoseEstimate> position_estimate(std::optional<TimestampNs> t = std::nullopt) const;
   static PoseEstimate to_pose_estimate(const FilterState& s, bool initialised);
 
   const EstimatorCounters& counters() const { return counters_; }
