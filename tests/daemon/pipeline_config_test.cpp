@@ -260,6 +260,10 @@ TEST(PipelineConfig, ErrorsNameKeyAndLine) {
                "calibration.imu0.gyroscope_random_walk: missing");
   expect_error("calibration:\n  gnss0: {p_imu_antenna: [0, 0]}\n", 2,
                "calibration.gnss0.p_imu_antenna: expected a list of 3 numbers, got 2");
+  expect_error("calibration:\n  mag0: {hard_iron_sigma_uT: -1}\n", 2,
+               "calibration.mag0.hard_iron_sigma_uT: must be > 0");
+  expect_error("calibration:\n  mag0: {hard_iron: 1}\n", 2,
+               "calibration.mag0.hard_iron: unknown key");
   expect_error("devices: [1, 2]\n", 1, "devices: expected a mapping");
   try {  // YAML syntax errors: an InputError naming the file and a line
     parse_pipeline_config("devices:\n  gnss0: {device: /dev/a\n", "geoposed.yaml");
@@ -335,7 +339,7 @@ TEST(PipelineConfig, InlineCalibrationWithSessionKeys) {
     accelerometer_noise_density: 1.0e-3
     accelerometer_random_walk: 1.0e-4
   gnss0: {p_imu_antenna: [0.1, 0.2, 0.3]}
-  mag0: {declination_deg: 4.5}
+  mag0: {declination_deg: 4.5, hard_iron_sigma_uT: 2}
 )",
                                                  "geoposed.yaml");
   ASSERT_TRUE(c.calibration.cam0);
@@ -356,6 +360,9 @@ TEST(PipelineConfig, InlineCalibrationWithSessionKeys) {
   EXPECT_EQ(c.calibration.gnss0->p_imu_antenna, Eigen::Vector3d(0.1, 0.2, 0.3));
   ASSERT_TRUE(c.calibration.mag0 && c.calibration.mag0->declination_deg);
   EXPECT_EQ(*c.calibration.mag0->declination_deg, 4.5);
+  // A calibrated sensor says so with session.yaml's key (its heading is used at once).
+  ASSERT_TRUE(c.calibration.mag0->hard_iron_sigma_uT);
+  EXPECT_EQ(*c.calibration.mag0->hard_iron_sigma_uT, 2.0);
 }
 
 TEST(PipelineConfig, InlineCameraErrors) {
@@ -468,6 +475,7 @@ TEST(PipelineConfig, MergeLetsTheSessionWin) {
   session.gnss0 = GnssCalibration{Eigen::Vector3d(0, 0, 1)};
   config.imu0 = ImuNoiseModel{400, 9, 9, 9, 9};
   config.mag0 = MagCalibration{3.0};
+  config.mag0->hard_iron_sigma_uT = 2.0;  // the session does not say it is calibrated
   config.gnss0 = GnssCalibration{Eigen::Vector3d(5, 5, 5)};
   config.cam0 = CameraCalibration{};
   config.cam0->fu = 123;
@@ -476,6 +484,8 @@ TEST(PipelineConfig, MergeLetsTheSessionWin) {
   EXPECT_EQ(m.imu0->update_rate_hz, 400);            // the session had none
   EXPECT_EQ(m.gnss0->p_imu_antenna, Eigen::Vector3d(0, 0, 1));
   EXPECT_EQ(*m.mag0->declination_deg, 3.0);
+  ASSERT_TRUE(m.mag0->hard_iron_sigma_uT);
+  EXPECT_EQ(*m.mag0->hard_iron_sigma_uT, 2.0);
   ASSERT_TRUE(m.cam0);  // a block only the configuration has
   EXPECT_EQ(m.cam0->fu, 123);
 }

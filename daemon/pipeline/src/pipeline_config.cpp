@@ -511,8 +511,10 @@ SessionCalibration merge_calibration(const SessionCalibration& session,
   if (!m.gnss0) m.gnss0 = config.gnss0;
   if (!m.mag0)
     m.mag0 = config.mag0;
-  else if (config.mag0 && !m.mag0->declination_deg)
-    m.mag0->declination_deg = config.mag0->declination_deg;
+  else if (config.mag0) {
+    if (!m.mag0->declination_deg) m.mag0->declination_deg = config.mag0->declination_deg;
+    if (!m.mag0->hard_iron_sigma_uT) m.mag0->hard_iron_sigma_uT = config.mag0->hard_iron_sigma_uT;
+  }
   return m;
 }
 
