@@ -264,6 +264,10 @@ TEST(PipelineConfig, ErrorsNameKeyAndLine) {
                "calibration.mag0.hard_iron_sigma_uT: must be > 0");
   expect_error("calibration:\n  mag0: {hard_iron: 1}\n", 2,
                "calibration.mag0.hard_iron: unknown key");
+  // One key for one fact: the filter section no longer takes the sensor's calibration.
+  expect_error("fusion:\n  magnetometer: {hard_iron_sigma_uT: 2}\n", 2,
+               "fusion.magnetometer.hard_iron_sigma_uT: moved to "
+               "calibration.mag0.hard_iron_sigma_uT");
   expect_error("devices: [1, 2]\n", 1, "devices: expected a mapping");
   try {  // YAML syntax errors: an InputError naming the file and a line
     parse_pipeline_config("devices:\n  gnss0: {device: /dev/a\n", "geoposed.yaml");
@@ -474,8 +478,7 @@ TEST(PipelineConfig, MergeLetsTheSessionWin) {
   session.mag0 = MagCalibration{};                          // no declination
   session.gnss0 = GnssCalibration{Eigen::Vector3d(0, 0, 1)};
   config.imu0 = ImuNoiseModel{400, 9, 9, 9, 9};
-  config.mag0 = MagCalibration{3.0};
-  config.mag0->hard_iron_sigma_uT = 2.0;  // the session does not say it is calibrated
+  config.mag0 = MagCalibration{3.0, 2.0};  // hard iron 2 uT: the session does not say it
   config.gnss0 = GnssCalibration{Eigen::Vector3d(5, 5, 5)};
   config.cam0 = CameraCalibration{};
   config.cam0->fu = 123;

@@ -80,11 +80,31 @@ TEST(V4l2PixelFormat, DecodesMjpegAndRejectsBadJpegs) {
   std::vector<std::uint8_t> garbage(500, 0x55);
   EXPECT_FALSE(decode_to_grey({PixelFormat::kMjpeg, 64, 48, 0}, garbage.data(), garbage.size(), out, error));
   EXPECT_NE(error.find("not a JPEG"), std::string::npos) << error;
-  // A JPEG cut short (SOI present) either fails or decodes at its size; never crashes.
+  // A JPEG cut short (SOI present, no EOI) is a bad frame, decoded or only checked.
   std::vector<std::uint8_t> cut(jpeg.begin(), jpeg.begin() + 40);
-  if (decode_to_grey({PixelFormat::kMjpeg, 64, 48, 0}, cut.data(), cut.size(), out, error)) {
-    EXPECT_EQ(out.cols, 64);
-  }
+  EXPECT_FALSE(decode_to_grey({PixelFormat::kMjpeg, 64, 48, 0}, cut.data(), cut.size(), out, error));
+  EXPECT_NE(error.find("truncated JPEG"), std::string::npos) << error;
+  EXPECT_FALSE(check_frame({PixelFormat::kMjpeg, 64, 48, 0}, cut.data(), cut.size(), error));
+  // Zero padding after EOI (some UVC cameras) is accepted by both.
+  std::vector<std::uint8_t> padded = jpeg;
+  padded.resize(jpeg.size() + 100, 0x00);
+  EXPECT_TRUE(check_frame({PixelFormat::kMjpeg, 64, 48, 0}, padded.data(), padded.size(), error))
+      << error;
+  EXPECT_TRUE(decode_to_grey({PixelFormat::kMjpeg, 64, 48, 0}, padded.data(), padded.size(), out,
+                             error))
+      << error;
+}
+
+TEST(V4l2PixelFormat, CheckingAFrameFindsWhatDecodingWouldWithoutDecoding) {
+  std::vector<std::uint8_t> grey(8 * 3, 7);
+  std::string error;
+  EXPECT_TRUE(check_frame({PixelFormat::kGrey, 5, 3, 8}, grey.data(), 8 * 2 + 5, error));
+  EXPECT_FALSE(check_frame({PixelFormat::kGrey, 5, 3, 8}, grey.data(), 8 * 2 + 4, error));
+  EXPECT_NE(error.find("short buffer"), std::string::npos) << error;
+  EXPECT_FALSE(check_frame({PixelFormat::kYuyv, 4, 3, 0}, grey.data(), 4 * 2 * 3 - 1, error));
+  std::vector<std::uint8_t> garbage(500, 0x55);
+  EXPECT_FALSE(check_frame({PixelFormat::kMjpeg, 64, 48, 0}, garbage.data(), garbage.size(), error));
+  EXPECT_NE(error.find("not a JPEG"), std::string::npos) << error;
 }
 
 // ---- negotiation ----
@@ -278,6 +298,38 @@ TEST(V4l2Camera, CountsDropsBadBuffersAndEagainAndDecodesEveryFormat) {
       EXPECT_EQ(f.capture.image.rows, 48);
       EXPECT_NEAR(f.capture.image.at<std::uint8_t>(20, 30), FakeV4l2::value_of(k), 3);
       EXPECT_NEAR(f.capture.image.at<std::uint8_t>(47, 63), FakeV4l2::value_of(k), 3);
+    }
+  }
+}
+
+// The live service only times frames: without decoding, the same frames come through with
+// the same counters, and no image.
+TEST(V4l2Camera, WithoutDecodingDeliversTheSameFramesWithoutImages) {
+  for (const std::uint32_t format : {V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG}) {
+    SCOPED_TRACE(fourcc_name(format));
+    FakeV4l2 fake;
+    fake.formats = {format};
+    fake.skip_frames = {3};
+    fake.error_frames = {5};
+    fake.short_frames = {10};
+    V4l2CameraConfig config = config_for(fake);
+    config.stream.decode = false;
+    Collector got;
+    V4l2Camera camera(fake, config, [&] { return fake.clock(); }, got.callback(), quiet());
+    run(camera, fake, [&] { return fake.exposed >= 20 && got.frames.size() >= 16; }, 10'000);
+    const V4l2CameraStats st = camera.stats();
+    EXPECT_EQ(st.stream.dropped, 1u);
+    EXPECT_EQ(st.stream.bad_frames, 2u);  // the flagged buffer and the short one
+    ASSERT_GE(got.frames.size(), 16u);
+    std::set<std::uint64_t> missing = {3, 5, 10};
+    std::uint64_t k = 0;
+    for (std::size_t i = 0; i < got.frames.size(); ++i, ++k) {
+      while (missing.count(k)) ++k;
+      EXPECT_EQ(got.frames[i].capture.device_sequence, k);
+      EXPECT_TRUE(got.frames[i].capture.image.empty());
+      if (i > 0) {
+        EXPECT_GT(got.frames[i].capture.t_ns, got.frames[i - 1].capture.t_ns);
+      }
     }
   }
 }

@@ -140,7 +140,7 @@ struct LiveService::Impl {
   }
 
   /// cam0: frames go to the fusion stage (the filter's camera pose at each exposure is
-  /// published); the images are not kept (SLAM runs in replay only, so far).
+  /// published); the images are neither decoded nor kept (SLAM runs in replay only, so far).
   void make_camera(const pipeline::CameraDeviceConfig& c) {
     drivers::V4l2CameraConfig vc;
     vc.label = "cam0";
@@ -151,6 +151,7 @@ struct LiveService::Impl {
     vc.stream.rate_hz = c.rate_hz;
     vc.stream.buffers = c.buffers;
     if (c.exposure_ms) vc.stream.exposure_s = *c.exposure_ms * 1e-3;
+    vc.stream.decode = false;  // nothing consumes the image live yet
     camera = std::make_unique<drivers::V4l2CameraDriver>(
         vc, [this](const drivers::CameraFrameOut& f) {
           live->offer(CameraFrame{f.capture.t_ns, f.index, {}});

@@ -368,7 +368,11 @@ FusionTuning read_fusion(const YamlDoc& d, const YAML::Node& n) {
                       const std::string w = "fusion.magnetometer." + k;
                       if (k == "enabled") t.mag_enabled = d.boolean(x, w);
                       if (k == "calibrate") t.mag_calibrate = d.boolean(x, w);
-                      if (k == "hard_iron_sigma_uT") t.mag_hard_iron_sigma_uT = d.positive(x, w);
+                      if (k == "hard_iron_sigma_uT")  // one key for one fact: the sensor's
+                        d.fail(x, w,
+                               "moved to calibration.mag0.hard_iron_sigma_uT (whether a "
+                               "magnetometer is calibrated is the sensor's calibration, "
+                               "not a filter setting)");
                       if (k == "max_rate_hz") t.mag_max_rate_hz = d.positive(x, w);
                       if (k == "heading_sigma_deg") t.mag_heading_sigma_deg = d.positive(x, w);
                       if (k == "norm_tolerance") t.mag_norm_tolerance = d.positive(x, w);
@@ -454,7 +458,6 @@ void FusionTuning::apply(fusion::EstimatorConfig& c) const {
   constexpr double kDeg = std::numbers::pi / 180.0;
   if (mag_enabled) c.mag.enabled = *mag_enabled;
   if (mag_calibrate) c.mag.calibrate = *mag_calibrate;
-  if (mag_hard_iron_sigma_uT) c.mag.hard_iron_sigma_uT = *mag_hard_iron_sigma_uT;
   if (mag_max_rate_hz) c.mag.max_rate_hz = *mag_max_rate_hz;
   if (mag_heading_sigma_deg) c.mag.noise.sigma_heading_rad = *mag_heading_sigma_deg * kDeg;
   if (mag_norm_tolerance) c.mag.norm_tolerance = *mag_norm_tolerance;

@@ -53,27 +53,68 @@ const std::vector<PixelFormat>& pixel_format_preference() {
   return v;
 }
 
-bool decode_to_grey(const FrameLayout& layout, const std::uint8_t* data, std::size_t n,
-                    cv::Mat& grey, std::string& error) {
+namespace {
+
+/// Bytes per row of a raw (GREY/YUYV) frame: the driver's bytesperline, at least the pixels'.
+std::size_t raw_stride(const FrameLayout& layout) {
+  const std::size_t pixel_bytes = layout.format == PixelFormat::kGrey ? 1 : 2;
+  return std::max(layout.bytes_per_line, static_cast<std::size_t>(layout.width) * pixel_bytes);
+}
+
+/// The bytes a raw frame needs: every row but the last at the stride, the last its pixels.
+std::size_t raw_frame_bytes(const FrameLayout& layout) {
+  const std::size_t pixel_bytes = layout.format == PixelFormat::kGrey ? 1 : 2;
+  return raw_stride(layout) * (static_cast<std::size_t>(layout.height) - 1) +
+         static_cast<std::size_t>(layout.width) * pixel_bytes;
+}
+
+}  // namespace
+
+bool check_frame(const FrameLayout& layout, const std::uint8_t* data, std::size_t n,
+                 std::string& error) {
   const int w = layout.width, h = layout.height;
   if (w <= 0 || h <= 0 || !data) {
     error = "no frame layout";
     return false;
   }
-  const auto w_size = static_cast<std::size_t>(w);
-  const auto h_size = static_cast<std::size_t>(h);
   switch (layout.format) {
     case PixelFormat::kGrey:
     case PixelFormat::kYuyv: {
-      const std::size_t pixel_bytes = layout.format == PixelFormat::kGrey ? 1 : 2;
-      const std::size_t stride = std::max(layout.bytes_per_line, w_size * pixel_bytes);
-      const std::size_t need = stride * (h_size - 1) + w_size * pixel_bytes;
+      const std::size_t need = raw_frame_bytes(layout);
       if (n < need) {
         error = "short buffer: " + std::to_string(n) + " bytes, " + std::to_string(w) + "x" +
                 std::to_string(h) + " " + fourcc_name(fourcc_of(layout.format)) + " needs " +
                 std::to_string(need);
         return false;
       }
+      return true;
+    }
+    case PixelFormat::kMjpeg: {
+      if (n < 4 || data[0] != 0xFF || data[1] != 0xD8) {
+        error = "not a JPEG (no SOI marker)";
+        return false;
+      }
+      std::size_t end = n;
+      while (end > 2 && data[end - 1] == 0x00) --end;  // UVC padding after EOI
+      if (end < 4 || data[end - 2] != 0xFF || data[end - 1] != 0xD9) {
+        error = "truncated JPEG (no EOI marker)";
+        return false;
+      }
+      return true;
+    }
+  }
+  error = "unknown format";
+  return false;
+}
+
+bool decode_to_grey(const FrameLayout& layout, const std::uint8_t* data, std::size_t n,
+                    cv::Mat& grey, std::string& error) {
+  if (!check_frame(layout, data, n, error)) return false;
+  const int w = layout.width, h = layout.height;
+  switch (layout.format) {
+    case PixelFormat::kGrey:
+    case PixelFormat::kYuyv: {
+      const std::size_t stride = raw_stride(layout);
       // The views do not copy; the result does (the buffer goes back to the kernel).
       auto* p = const_cast<std::uint8_t*>(data);
       if (layout.format == PixelFormat::kGrey)
@@ -83,10 +124,6 @@ bool decode_to_grey(const FrameLayout& layout, const std::uint8_t* data, std::si
       return true;
     }
     case PixelFormat::kMjpeg: {
-      if (n < 4 || data[0] != 0xFF || data[1] != 0xD8) {
-        error = "not a JPEG (no SOI marker)";
-        return false;
-      }
       cv::Mat decoded;
       try {
         decoded = cv::imdecode(

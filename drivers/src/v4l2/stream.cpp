@@ -314,8 +314,10 @@ V4l2Stream::Next V4l2Stream::next(int timeout_ms, const std::function<TimestampN
   if (deliver) {
     std::string why;
     const std::size_t used = std::min<std::size_t>(b.bytesused, buffers_[b.index].length);
-    if (!decode_to_grey(info_.layout, static_cast<const std::uint8_t*>(buffers_[b.index].addr),
-                        used, out.image, why)) {
+    const auto* data = static_cast<const std::uint8_t*>(buffers_[b.index].addr);
+    out.image.release();
+    if (config_.decode ? !decode_to_grey(info_.layout, data, used, out.image, why)
+                       : !check_frame(info_.layout, data, used, why)) {
       ++stats_.bad_frames;
       last_bad_frame_ = why;
       deliver = false;

@@ -75,8 +75,11 @@ TEST(StatusReporter, ACameraShowsItsRateDropsAndReconnects) {
 
 TEST(ReplayStatus, TheBoardFollowsTheReplayAsLiveStatsFollowRun) {
   testing::TempDir dir;
-  simulate::Simulator sim(simulate::find_scenario("smoke"),
-                          {.seed = 3, .duration_s = 8.0, .camera = false});
+  simulate::SimulateOptions sim_options;
+  sim_options.seed = 3;
+  sim_options.duration_s = 8.0;
+  sim_options.camera = false;
+  simulate::Simulator sim(simulate::find_scenario("smoke"), sim_options);
   const simulate::SimulationResult written = sim.write(dir / "s");
   pipeline::StatusBoard board;
   EXPECT_FALSE(board.snapshot().filter_initialised);

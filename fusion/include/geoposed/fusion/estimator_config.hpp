@@ -61,7 +61,7 @@ struct MagTuning {
   std::optional<MagCalibration> stored_calibration;
   /// The sensor is known to be hard-iron calibrated to this sigma per axis [uT] (a
   /// phone's OS-calibrated field; session.yaml `mag0.hard_iron_sigma_uT`, configuration
-  /// `fusion.magnetometer.hard_iron_sigma_uT`): without a stored calibration the online
+  /// `calibration.mag0.hard_iron_sigma_uT`): without a stored calibration the online
   /// fit starts converged from b = 0 with this covariance (its heading sigma in the
   /// heading noise). Absent (an independent session, a raw sensor): the heading waits
   /// for a converged fit.

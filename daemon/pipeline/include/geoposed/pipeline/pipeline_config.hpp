@@ -90,7 +90,6 @@ struct DevicesConfig {
 ///     history_s: F
 struct FusionTuning {
   std::optional<bool> mag_enabled, mag_calibrate;
-  std::optional<double> mag_hard_iron_sigma_uT;  ///< fusion.magnetometer.hard_iron_sigma_uT
   std::optional<double> mag_max_rate_hz, mag_heading_sigma_deg;
   std::optional<double> mag_norm_tolerance, mag_inclination_tolerance_deg;
   std::optional<double> gnss_error_correlation_s, gnss_velocity_sigma_mps;

@@ -39,6 +39,13 @@ struct FrameLayout {
   std::size_t bytes_per_line = 0;  ///< 0 for MJPEG
 };
 
+/// Checks, without decoding, that `n` bytes (bytesused) of a buffer can be a frame in
+/// `layout`: raw formats hold all their rows; an MJPEG frame starts with SOI and ends with
+/// EOI (after any zero padding some UVC cameras add). False, with the reason in `error`.
+/// What decode_to_grey checks first; a truncated JPEG fails here too.
+bool check_frame(const FrameLayout& layout, const std::uint8_t* data, std::size_t n,
+                 std::string& error);
+
 /// Decodes `n` bytes (bytesused) of a buffer in `layout` into `grey` (CV_8UC1,
 /// width x height, its own memory). False, with the reason in `error`, for a bad buffer.
 bool decode_to_grey(const FrameLayout& layout, const std::uint8_t* data, std::size_t n,

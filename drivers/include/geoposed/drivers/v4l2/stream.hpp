@@ -50,13 +50,17 @@ struct V4l2StreamConfig {
   double rate_hz = 0;
   unsigned buffers = 4;                    ///< the mmap ring (the driver may give more or fewer)
   std::optional<double> exposure_s;        ///< overrides V4L2_CID_EXPOSURE_ABSOLUTE
+  /// false: frames are checked (check_frame) and timed but not decoded, and delivered with
+  /// an empty image, for a consumer that needs only their times (the live service until
+  /// SLAM runs live: an MJPEG decode costs ~0.9 ms a 640x480 frame).
+  bool decode = true;
 };
 
 /// One delivered frame.
 struct CameraCapture {
   TimestampNs t_ns = 0;          ///< mid-exposure where known, CLOCK_MONOTONIC
   std::uint32_t device_sequence = 0;  ///< v4l2_buffer.sequence (restarts at each open)
-  cv::Mat image;                 ///< CV_8UC1, its own memory
+  cv::Mat image;                 ///< CV_8UC1, its own memory; empty when not decoding
 };
 
 /// Counters of one stream (V4l2Camera adds them up over reopens).
