@@ -52,6 +52,21 @@ void BM_Decode(benchmark::State& state) {
 }
 BENCHMARK(BM_Decode)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
 
+/// What geoposed run does with a frame while nothing consumes the image (decode = false).
+void BM_CheckMjpeg(benchmark::State& state) {
+  std::vector<std::uint8_t> bytes;
+  cv::imencode(".jpg", scene(), bytes, {cv::IMWRITE_JPEG_QUALITY, 90});
+  const FrameLayout layout{PixelFormat::kMjpeg, kW, kH, 0};
+  std::string error;
+  for (auto _ : state) {
+    const bool ok = check_frame(layout, bytes.data(), bytes.size(), error);
+    if (!ok) state.SkipWithError(error.c_str());
+    benchmark::DoNotOptimize(ok);
+  }
+  state.SetLabel("MJPG 640x480, checked only, " + std::to_string(bytes.size()) + " bytes");
+}
+BENCHMARK(BM_CheckMjpeg)->Unit(benchmark::kNanosecond);
+
 void BM_StreamFrameGrey(benchmark::State& state) {
   testing::FakeV4l2 fake;
   fake.width = kW;
