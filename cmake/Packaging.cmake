@@ -108,6 +108,8 @@ if(GEOPOSED_HELP2MAN)
     "describe a recorded session as JSON")
   geoposed_man_page(geoposed-gnss-decode geoposed "gnss decode --help"
     "decode NMEA 0183 into gpsd TPV JSON lines")
+  geoposed_man_page(geoposed-magnetic geoposed "magnetic --help"
+    "the World Magnetic Model at a point: declination, inclination, intensity")
   get_property(geoposed_man_pages GLOBAL PROPERTY geoposed_man_pages)
   install(FILES ${geoposed_man_pages} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
   list(APPEND geoposed_package_files ${geoposed_man_pages})

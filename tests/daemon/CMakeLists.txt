@@ -1,6 +1,6 @@
 geoposed_test(cli_tests SOURCES session_info_cli_test.cpp replay_cli_test.cpp
   replay_config_cli_test.cpp replay_status_cli_test.cpp replay_slam_service_test.cpp
-  cli_conventions_test.cpp
+  cli_conventions_test.cpp magnetic_cli_test.cpp
   LIBS geoposed::core nlohmann_json::nlohmann_json geoposed_service_test_support)
 geoposed_test(pipeline_tests SOURCES bounded_queue_test.cpp pacer_test.cpp pipeline_config_test.cpp
   live_pipeline_test.cpp replay_outputs_test.cpp slam_feedback_test.cpp

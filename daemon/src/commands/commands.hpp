@@ -20,5 +20,7 @@ void register_simulate(CLI::App& app, int& exit_code);
 void register_replay(CLI::App& app, int& exit_code);
 /// `geoposed run --config FILE [--gpsd ADDR] [--socket PATH]`
 void register_run(CLI::App& app, int& exit_code);
+/// `geoposed magnetic LAT LON [HEIGHT] [--date YYYY-MM-DD] [--json]`
+void register_magnetic(CLI::App& app, int& exit_code);
 
 }  // namespace geoposed::commands
