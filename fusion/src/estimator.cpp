@@ -3,8 +3,10 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string_view>
 
+#include "geoposed/core/magnetic_model.hpp"
 #include "geoposed/fusion/chi_square.hpp"
 #include "geoposed/fusion/gnss_only_estimate.hpp"
 #include "geoposed/fusion/gnss_position_update.hpp"
@@ -316,6 +318,17 @@ void Estimator::check_yaw_alignment() {
 
 void Estimator::add_gnss(const GnssFix& fix) {
   ++counters_.gnss_fixes;
+  if (config_.mag.declination_from_model && !model_declination_rad_ && !config_.declination_rad &&
+      std::isfinite(fix.position.latitude_deg) && std::isfinite(fix.position.longitude_deg) &&
+      std::abs(fix.position.latitude_deg) <= 90.0) {
+    const MagneticFieldModel wmm = MagneticFieldModel::wmm2025();
+    const double year = fix.utc_unix_ns ? decimal_year_of_unix_ns(*fix.utc_unix_ns)
+                                        : config_.mag.model_decimal_year.value_or(wmm.epoch());
+    const double h = std::isfinite(fix.position.height_m) ? fix.position.height_m : 0.0;
+    model_declination_rad_ =
+        wmm.field({fix.position.latitude_deg, fix.position.longitude_deg, h}, year)
+            .declination_deg * (std::numbers::pi / 180.0);
+  }
   const GnssConversion conv = convert_gnss_fix(fix, config_.world, config_.gnss);
   if (!conv.measurement) {
     ++counters_.gnss_rejected_quality;
@@ -341,7 +354,15 @@ void Estimator::add_gnss(const GnssMeasurement& m) {
 double Estimator::declination_for_mag() const {
   if (config_.declination_rad) return *config_.declination_rad;
   if (config_.mag.declination_from_gnss && gnss_declination_rad_) return *gnss_declination_rad_;
+  if (model_declination_rad_) return *model_declination_rad_;
   return 0.0;
+}
+
+const char* Estimator::declination_source() const {
+  if (config_.declination_rad) return "calibration";
+  if (config_.mag.declination_from_gnss && gnss_declination_rad_) return "rmc";
+  if (model_declination_rad_) return "wmm";
+  return "none";
 }
 
 void Estimator::add_mag(const MagSample& m) {

@@ -15,6 +15,7 @@
 #include "geoposed/app/signals.hpp"
 #include "geoposed/app/status_reporter.hpp"
 #include "geoposed/core/error.hpp"
+#include "geoposed/core/magnetic_model.hpp"
 #include "geoposed/drivers/gnss_driver.hpp"
 #include "geoposed/drivers/gpiod_pps_source.hpp"
 #include "geoposed/drivers/iio_imu_driver.hpp"
@@ -88,9 +89,15 @@ struct LiveService::Impl {
     lo.stage.calibration = p.calibration;
     lo.stage.origin = p.origin;
     // The stored magnetometer calibration (state directory) is the online fit's prior.
-    lo.stage.tune = [tuning = p.fusion, k = &*keeper](fusion::EstimatorConfig& ec) {
+    // The host's date, for the magnetic model's declination when the receiver gives none.
+    const double host_year = decimal_year_of_unix_ns(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(
+            std::chrono::system_clock::now().time_since_epoch())
+            .count());
+    lo.stage.tune = [tuning = p.fusion, k = &*keeper, host_year](fusion::EstimatorConfig& ec) {
       tuning.apply(ec);
       k->seed(ec);
+      ec.mag.model_decimal_year = host_year;
     };
     lo.stage.origin_source = pipeline::OriginSource::kConfig;
     lo.stage.pose_at_imu = true;  // body poses at the IMU rate (clients decimate: --max-rate)

@@ -504,6 +504,8 @@ ReplayResult run_replay(const ReplayOptions& options) {
     j["filter_initialised"] = e->initialised();
     j["filter_init_method"] = e->init_method();
     j["filter_counters"] = counters_json(e->counters());
+    j["mag_declination"] = {{"source", e->declination_source()},
+                            {"deg", e->declination_rad() * 180.0 / M_PI}};
     const fusion::MagCalibration& mc = e->mag_calibration();
     j["mag_calibration"] = {
         {"converged", mc.converged},

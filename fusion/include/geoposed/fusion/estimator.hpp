@@ -123,6 +123,12 @@ class Estimator {
   /// The magnetometer calibration in use (online fit or stored) and its quality: the
   /// value a service persists across restarts and shows in its status.
   const MagCalibration& mag_calibration() const { return mag_cal_.calibration(); }
+  /// The declination the magnetometer's heading is turned by [rad, east positive], and
+  /// where it came from: "calibration" (session.yaml / configuration), "rmc" (the
+  /// receiver's magnetic variation), "wmm" (the World Magnetic Model at the first fix) or
+  /// "none" (0: no fix yet, and nothing else gave one).
+  double declination_rad() const { return declination_for_mag(); }
+  const char* declination_source() const;
   /// The chi-square gate for `dof` at probability p (cached for dof 1..6).
   double gate(double probability, int dof) const;
   /// IMU samples the history holds (history_s at imu_rate_hz, with a margin): state_at()
@@ -186,6 +192,7 @@ class Estimator {
   std::optional<TimestampNs> last_zupt_t_;
   std::optional<TimestampNs> last_mag_t_;
   std::optional<double> gnss_declination_rad_;
+  std::optional<double> model_declination_rad_;  ///< the WMM's at the first fix
   std::optional<double> field_norm_uT_, field_incl_rad_;
   const char* init_method_ = "";
   std::optional<YawResetEvent> last_yaw_reset_;

@@ -47,6 +47,13 @@ struct MagTuning {
   std::optional<double> field_inclination_rad;
   /// Use RMC's magnetic variation when the calibration has no declination.
   bool declination_from_gnss = true;
+  /// Without either: the World Magnetic Model's declination (core/magnetic_model.hpp) at
+  /// the first fix, on the fix's UTC date, else on `model_decimal_year`, else at the
+  /// model's epoch (the declination changes by about 0.1 deg a year).
+  bool declination_from_model = true;
+  /// The date for the model when the fixes carry none (a GGA-only receiver): the daemon
+  /// sets the host's date. [decimal year]
+  std::optional<double> model_decimal_year;
   /// Estimate the hard iron online (mag_calibration.hpp) and use the heading only once
   /// that calibration has converged; until then yaw comes from the yaw GSF. For raw
   /// sensors (IIO on a board, near a car body). false (default): the samples are taken as
