@@ -16,6 +16,7 @@ add_library(geoposed_slam STATIC
   src/bundle_adjuster.cpp
   # slam-system: VisualSlam, its map and keyframe policy
   src/visual_slam.cpp
+  src/correlated_prior.cpp  # slam-orient: pose priors de-weighted for their time correlation
   src/slam_map.cpp
   src/keyframe_policy.cpp
   # slam-loop: loop closure (descriptors, detection, verification, merging)

@@ -8,6 +8,7 @@
 
 #include "geoposed/slam/bundle_adjuster.hpp"
 #include "geoposed/slam/camera_model.hpp"
+#include "geoposed/slam/correlated_prior.hpp"
 #include "geoposed/slam/geometry.hpp"
 #include "geoposed/slam/keyframe_descriptors.hpp"
 #include "geoposed/slam/keyframe_policy.hpp"
@@ -635,16 +636,17 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
   for (std::uint64_t k : free_ids) {
     const Keyframe& kf = kfs.at(k);
     if (kf.has_prior) {
-      Matrix6d cov = kf.prior_covariance;
+      // The filter's errors are time-correlated: each prior counts as dt / tau of an
+      // independent look (correlated_prior.hpp). Position: after the map's first only.
       const auto it = kfs.find(k);
-      if (config_.pose_prior_position_correlation_s > 0 && it != kfs.begin()) {
-        // D cov D, D = diag(sqrt(f) I, I): the position part f times (PSD kept).
-        const double dt = std::max(to_seconds(kf.t_ns - std::prev(it)->second.t_ns), 1e-3);
-        const double f = std::max(1.0, config_.pose_prior_position_correlation_s / dt);
-        cov.topLeftCorner<3, 3>() *= f;
-        cov.topRightCorner<3, 3>() *= std::sqrt(f);
-        cov.bottomLeftCorner<3, 3>() *= std::sqrt(f);
-      }
+      const bool first = it == kfs.begin();
+      const double dt = first ? to_seconds(config_.keyframes.max_interval_ns)
+                              : std::max(to_seconds(kf.t_ns - std::prev(it)->second.t_ns), 1e-3);
+      const PriorDeweighting f{
+          .position = first ? 1.0 : correlation_factor(config_.pose_prior_position_correlation_s, dt),
+          .tilt = correlation_factor(config_.pose_prior_tilt_correlation_s, dt),
+          .yaw = correlation_factor(config_.pose_prior_yaw_correlation_s, dt)};
+      const Matrix6d cov = deweighted_prior_covariance(kf.prior_covariance, kf.T_W_C_prior.q, f);
       problem.pose_priors.push_back(
           BaPosePrior{.keyframe_id = k, .T_W_C = kf.T_W_C_prior, .covariance = cov});
     }

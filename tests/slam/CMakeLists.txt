@@ -20,7 +20,7 @@ geoposed_test(slam_ba_tests
   SOURCES reprojection_error_test.cpp gnss_anchor_error_test.cpp relative_pose_error_test.cpp
           pose_prior_error_test.cpp gnss_biased_anchor_error_test.cpp
           gnss_bias_gauss_markov_error_test.cpp gnss_bias_prior_error_test.cpp
-          bundle_adjuster_test.cpp gnss_bias_ba_test.cpp
+          bundle_adjuster_test.cpp gnss_bias_ba_test.cpp correlated_prior_test.cpp
   LIBS geoposed::slam Ceres::ceres)
 
 # slam-loop: keyframe descriptors and LoopCloser on a synthetic map with a loop.

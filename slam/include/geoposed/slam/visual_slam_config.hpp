@@ -78,6 +78,18 @@ struct VisualSlamConfig {
   /// de-weighting; 40 s helped within one 30 s map but hurt across map resets
   /// (docs/BENCHMARKS.md, "GNSS bias in the bundle adjustment").
   double pose_prior_position_correlation_s = 0.0;
+  /// The same for the orientation, split in W into yaw and tilt (correlated_prior.hpp):
+  /// the filter's yaw error wanders slowly (gyro bias, the magnetometer's error), so each
+  /// keyframe's prior repeats it; the anchors over the walked track are what else fixes
+  /// the map's yaw. Every keyframe's orientation prior (the map's first included, as if
+  /// its predecessor were keyframes.max_interval_ns earlier) has its yaw variance times
+  /// max(1, pose_prior_yaw_correlation_s / dt) and its tilt variance times
+  /// max(1, pose_prior_tilt_correlation_s / dt). 0: not de-weighted. Yaw 40 s (the
+  /// filter's GNSS correlation time; 20, 80 and 300 s measured on the tuning seeds),
+  /// tilt not de-weighted: nothing else in the adjustment holds the map's tilt
+  /// (docs/BENCHMARKS.md, "SLAM orientation after the fusion changes").
+  double pose_prior_yaw_correlation_s = 40.0;
+  double pose_prior_tilt_correlation_s = 0.0;
   /// Points whose reprojection error after BA exceeds this [px] lose that observation.
   double cull_error_px = 3.0;
 
