@@ -355,7 +355,7 @@ void VisualSlam::install_vision_only_map(const VisionOnlyMap& m, SlamFrameResult
   ++stats_.vision_only_maps;
   {
     ScopedTimer timer(stats_.timings.local_ba_s);
-    bundle_adjust_window(0, config_.local_ba, result.keyframes);
+    bundle_adjust_window(0, config_.local_ba, BaScope::kLocal, result.keyframes);
     ++stats_.local_bas;
   }
   if (map_.points().size() < static_cast<std::size_t>(config_.min_tracking_inliers)) {
@@ -433,7 +433,7 @@ bool VisualSlam::try_initialise(const TrackedFrame& tracked, const SlamFrame& fr
   ++stats_.maps;
   {
     ScopedTimer timer(stats_.timings.local_ba_s);
-    bundle_adjust_window(0, config_.local_ba, result.keyframes);
+    bundle_adjust_window(0, config_.local_ba, BaScope::kLocal, result.keyframes);
     ++stats_.local_bas;
   }
   if (map_.points().size() < static_cast<std::size_t>(config_.min_tracking_inliers)) {
@@ -509,7 +509,7 @@ void VisualSlam::add_keyframe(const TrackedFrame& tracked, const SlamFrame& fram
   for (const auto& [fid, f] : map_.keyframe(id).bearings)
     if (map_.point(fid)) map_.add_observation(fid, id);
   triangulate_new_points(id);
-  bundle_adjust_window(config_.local_window, config_.local_ba, result.keyframes);
+  bundle_adjust_window(config_.local_window, config_.local_ba, BaScope::kLocal, result.keyframes);
   ++stats_.local_bas;
   last_keyframe_tracked_ = 0;
   for (const auto& [fid, f] : map_.keyframe(id).bearings)
@@ -573,14 +573,14 @@ void VisualSlam::close_loop(const TrackedFrame& tracked, const SlamFrame& frame,
   if (!loop) return;
   // The merged points tie the new keyframe to the old ones: the whole map is adjusted.
   ScopedTimer timer(stats_.timings.global_ba_s);
-  bundle_adjust_window(0, config_.global_ba, result.keyframes);
+  bundle_adjust_window(0, config_.global_ba, BaScope::kGlobal, result.keyframes);
   ++stats_.global_bas;
   last_keyframe_tracked_ = 0;
   for (const auto& [fid, f] : map_.last_keyframe().bearings)
     if (map_.point(fid)) ++last_keyframe_tracked_;
 }
 
-void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
+void VisualSlam::bundle_adjust_window(int window, const BaOptions& options, BaScope scope,
                                       std::vector<KeyframeUpdate>& updates) {
   if (map_.empty()) return;
   attach_gnss_anchors();
@@ -642,10 +642,14 @@ void VisualSlam::bundle_adjust_window(int window, const BaOptions& options,
       const bool first = it == kfs.begin();
       const double dt = first ? to_seconds(config_.keyframes.max_interval_ns)
                               : std::max(to_seconds(kf.t_ns - std::prev(it)->second.t_ns), 1e-3);
+      // Orientation: in the global adjustments only, unless configured (a local window
+      // holds its older keyframes fixed, so the map's yaw is theirs already).
+      const bool orientation =
+          scope == BaScope::kGlobal || config_.pose_prior_orientation_deweighting_in_local_ba;
       const PriorDeweighting f{
           .position = first ? 1.0 : correlation_factor(config_.pose_prior_position_correlation_s, dt),
-          .tilt = correlation_factor(config_.pose_prior_tilt_correlation_s, dt),
-          .yaw = correlation_factor(config_.pose_prior_yaw_correlation_s, dt)};
+          .tilt = orientation ? correlation_factor(config_.pose_prior_tilt_correlation_s, dt) : 1.0,
+          .yaw = orientation ? correlation_factor(config_.pose_prior_yaw_correlation_s, dt) : 1.0};
       const Matrix6d cov = deweighted_prior_covariance(kf.prior_covariance, kf.T_W_C_prior.q, f);
       problem.pose_priors.push_back(
           BaPosePrior{.keyframe_id = k, .T_W_C = kf.T_W_C_prior, .covariance = cov});
@@ -703,7 +707,7 @@ void VisualSlam::reset_map(std::vector<KeyframeUpdate>& updates) {
   if (!map_.empty()) {
     {
       ScopedTimer timer(stats_.timings.global_ba_s);
-      bundle_adjust_window(0, config_.global_ba, updates);
+      bundle_adjust_window(0, config_.global_ba, BaScope::kGlobal, updates);
       ++stats_.global_bas;
     }
     for (const auto& [id, kf] : map_.keyframes())
@@ -725,7 +729,7 @@ std::vector<KeyframeUpdate> VisualSlam::finish() {
   std::vector<KeyframeUpdate> updates;
   ScopedTimer timer(stats_.timings.global_ba_s);
   if (!map_.empty()) {
-    bundle_adjust_window(0, config_.global_ba, updates);
+    bundle_adjust_window(0, config_.global_ba, BaScope::kGlobal, updates);
     ++stats_.global_bas;
   }
   return updates;

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <random>
 #include <sstream>
@@ -99,11 +100,16 @@ struct RunResult {
 };
 
 /// Runs VisualSlam over the session; frames with black_from <= t < black_to are black.
-RunResult run_slam(const Session& s, TimestampNs black_from = 0, TimestampNs black_to = 0) {
+/// prior_yaw_offset_rad: every prior also rotated by this about W's z (about the first
+/// frame's camera centre), a yaw error the priors share, as the filter's do.
+RunResult run_slam(const Session& s, TimestampNs black_from = 0, TimestampNs black_to = 0,
+                   const VisualSlamConfig& config = {}, double prior_yaw_offset_rad = 0.0) {
   const CameraCalibration& cam = *s.calibration.cam0;
   const Eigen::Vector3d lever =
       s.calibration.gnss0 ? s.calibration.gnss0->p_imu_antenna : Eigen::Vector3d::Zero();
-  VisualSlam slam(cam, lever);
+  VisualSlam slam(cam, lever, config);
+  const Eigen::Quaterniond q_yaw(Eigen::AngleAxisd(prior_yaw_offset_rad, Eigen::Vector3d::UnitZ()));
+  std::optional<Eigen::Vector3d> yaw_centre;
   const Pose T_B_C = Pose::from_isometry(cam.T_cam_imu).inverse();
   const auto shift = static_cast<DurationNs>(std::llround(cam.timeshift_cam_imu_s * 1e9));
   PriorNoise noise(7);
@@ -128,7 +134,10 @@ RunResult run_slam(const Session& s, TimestampNs black_from = 0, TimestampNs bla
       next_fix += 200'000'000;
     }
     const Pose T_W_C_true = T_W_B * T_B_C;
-    const Pose prior_pose = noise.perturb(T_W_C_true);
+    Pose prior_pose = noise.perturb(T_W_C_true);
+    if (!yaw_centre) yaw_centre = T_W_C_true.p;
+    prior_pose.p = *yaw_centre + q_yaw * (prior_pose.p - *yaw_centre);
+    prior_pose.q = (q_yaw * prior_pose.q).normalized();
     SlamFrame frame;
     frame.t_ns = t;
     frame.sequence = f.sequence;
@@ -252,6 +261,45 @@ TEST_F(VisualSlamOnRenderedSession, ABlackGapLosesTrackingThenANewMapRecovers) {
   }
   EXPECT_TRUE(tracked_before);
   EXPECT_TRUE(tracked_after);
+}
+
+/// The mean yaw (about W's z) of the final keyframes' rotation errors, radians.
+double final_keyframes_yaw(const Session& s, const RunResult& r) {
+  const CameraCalibration& cam = *s.calibration.cam0;
+  const Pose T_B_C = Pose::from_isometry(cam.T_cam_imu).inverse();
+  double sum = 0;
+  for (const KeyframeUpdate& u : r.final_updates) {
+    const Eigen::Quaterniond q_true = (truth_at(s.truth, u.t_ns) * T_B_C).q;
+    Eigen::Quaterniond e = u.T_W_C.q * q_true.conjugate();
+    if (e.w() < 0) e.coeffs() = -e.coeffs();  // the same rotation, angle in (-pi, pi]
+    sum += 2.0 * std::atan2(e.z(), e.w());
+  }
+  return r.final_updates.empty() ? 0.0 : sum / static_cast<double>(r.final_updates.size());
+}
+
+// The priors share a 2 deg yaw error (the filter's, correlated over the whole walk); the
+// GNSS fixes do not. Taken as independent, the keyframes' priors hold the final map to it;
+// de-weighted for their correlation in the global adjustment (the default), the anchors
+// turn the map back towards the truth. Tracking and the live poses are the local
+// adjustments', which the default leaves as they were.
+TEST_F(VisualSlamOnRenderedSession, ASharedYawErrorOfThePriorsGivesWayToTheAnchorsInTheGlobalBa) {
+  const double offset = 2.0 * kDeg;
+  VisualSlamConfig independent;
+  independent.pose_prior_yaw_correlation_s = 0.0;
+  const RunResult before = run_slam(*session_, 0, 0, independent, offset);
+  const RunResult after = run_slam(*session_, 0, 0, VisualSlamConfig{}, offset);
+  ASSERT_GE(before.final_updates.size(), 4u);
+  ASSERT_GE(after.final_updates.size(), 4u);
+  const double yaw_before = final_keyframes_yaw(*session_, before);
+  const double yaw_after = final_keyframes_yaw(*session_, after);
+  std::cout << "final keyframes' mean yaw error: priors as independent " << yaw_before / kDeg
+            << " deg, de-weighted " << yaw_after / kDeg << " deg (priors " << offset / kDeg << ")\n";
+  EXPECT_GT(std::abs(yaw_before), 0.5 * offset);
+  // 15 s of a short walk (less than the 40 s correlation time): the anchors take back a
+  // part (2.25 -> 1.69 deg when written), not all of it.
+  EXPECT_LT(std::abs(yaw_after), 0.85 * std::abs(yaw_before));
+  // The local adjustments are untouched: the same frames are tracked.
+  EXPECT_EQ(after.stats.frames_tracked, before.stats.frames_tracked);
 }
 
 }  // namespace

@@ -164,8 +164,11 @@ class VisualSlam {
   /// After a new keyframe (the map's last): its descriptors, then loop detection; a
   /// verified loop is merged and the whole map adjusted.
   void close_loop(const TrackedFrame& tracked, const SlamFrame& frame, SlamFrameResult& result);
+  /// Which adjustment: a local one (initialisation, the sliding window) or a global one
+  /// (finish, a loop, a reset).
+  enum class BaScope { kLocal, kGlobal };
   /// BA over the last `window` keyframes (all when window <= 0); appends the updates.
-  void bundle_adjust_window(int window, const BaOptions& options,
+  void bundle_adjust_window(int window, const BaOptions& options, BaScope scope,
                             std::vector<KeyframeUpdate>& updates);
   void attach_gnss_anchors();
   /// exp(-|t_b - t_a| / tau): the Gauss-Markov bias's correlation between two times.

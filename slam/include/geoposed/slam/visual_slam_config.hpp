@@ -90,6 +90,12 @@ struct VisualSlamConfig {
   /// (docs/BENCHMARKS.md, "SLAM orientation after the fusion changes").
   double pose_prior_yaw_correlation_s = 40.0;
   double pose_prior_tilt_correlation_s = 0.0;
+  /// The orientation de-weighting in the local adjustments too. Off (the default): global
+  /// adjustments only (finish, a loop, a reset), so the live poses and tracking are as
+  /// without it; on, the map's yaw moves with the anchors window by window (on the
+  /// tuning seeds: better final poses on 30 s, worse on 120 s with three map resets
+  /// instead of one, docs/BENCHMARKS.md).
+  bool pose_prior_orientation_deweighting_in_local_ba = false;
   /// Points whose reprojection error after BA exceeds this [px] lose that observation.
   double cull_error_px = 3.0;
 
