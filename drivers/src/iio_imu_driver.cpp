@@ -18,7 +18,11 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr DurationNs kMaxAge = 5 * kNanosecondsPerSecond;  // a record's time may lag now
-constexpr DurationNs kMaxAhead = kNanosecondsPerSecond;    // ... or lead it (clock noise)
+// ... or lead it: a record is stamped before it is read, on the same clock (or moved
+// onto it), so only clock-conversion noise can put it ahead. Small, because a record taken
+// ahead makes every good one before its stamp "not after the previous one" (issue 16: one
+// record 0.5 s ahead cost the next 100).
+constexpr DurationNs kMaxAhead = 50'000'000;
 constexpr double kGaussToMicrotesla = 100.0;
 
 TimestampNs clock_ns(clockid_t id) {

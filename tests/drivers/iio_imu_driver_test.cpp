@@ -193,6 +193,28 @@ TEST_F(IioDriver, GarbageIsSkippedAndCountedAndRecordsLineUpAgain) {
   EXPECT_EQ(got.imu.back().t_ns, now + 25'000'000);
 }
 
+// Issue 16: one record stamped 0.5 s after its read time was taken, and the 100 good
+// records after it were dropped as "not after the previous one". A record is stamped
+// before it is read: one more than 50 ms ahead is the bad one.
+TEST_F(IioDriver, ARecordStampedAheadOfItsReadIsDroppedAloneNotTheGoodOnesAfterIt) {
+  Collected got;
+  IioDriverCallbacks cb = got.callbacks();
+  IioDriverStats stats;
+  IioImuDriver::Decoder decoder(setup(), cb, stats);
+  const TimestampNs now = monotonic_now_ns();
+  const double a[3] = {0, 0, 9.81}, w[3] = {0, 0, 0};
+  auto feed = [&](TimestampNs t, TimestampNs rx) {
+    const auto r = imu_record(a, w, t);
+    decoder.feed(r.data(), r.size(), rx, realtime_now_ns());
+  };
+  feed(now - 10'000'000, now);
+  feed(now + 500'000'000, now + 1'000'000);  // 0.5 s ahead of its read: the bad one
+  for (int k = 0; k < 5; ++k) feed(now + k * 5'000'000, now + k * 5'000'000 + 1'000'000);
+  ASSERT_EQ(got.imu.size(), 6u);
+  EXPECT_EQ(stats.bad_records, 1u);
+  EXPECT_EQ(got.imu.back().t_ns, now + 20'000'000);
+}
+
 TEST_F(IioDriver, RealtimeStampsAreMovedOntoTheMonotonicClock) {
   Collected got;
   IioDriverCallbacks cb = got.callbacks();
