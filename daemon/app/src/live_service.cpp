@@ -42,6 +42,14 @@ std::string mag_device(const pipeline::DevicesConfig& dev) {
   return mag_device_id(dev.mag0 ? "mag0" : "imu0", d->device, d->name, d->sysfs);
 }
 
+/// The earliest date a live receiver can mean (see start_pipeline).
+constexpr drivers::nmea::UtcDate kWeekRolloverFloor{2020, 1, 1};
+
+/// How long the drivers wait at most between attempts to reopen a lost device: a device
+/// replugged after a long outage is open again within this (issue 16: GNSS fixes within
+/// 2 s of a replug). A failed open of a missing path costs microseconds.
+constexpr DurationNs kMaxReopenBackoffNs = 500'000'000;
+
 service::PublisherLimits limits_of(const service::PublisherConfig& p) {
   return {p.gpsd_rate_hz, p.client_queue_frames, p.status_period_s};
 }
@@ -93,6 +101,10 @@ struct LiveService::Impl {
       k->seed(ec);
     };
     lo.stage.origin_source = pipeline::OriginSource::kConfig;
+    // A receiver with the GPS week-rollover bug dates its fixes 1024 weeks early; live,
+    // any date before the last rollover (April 2019) is such a date (replay does not
+    // move dates: a recorded session may be old).
+    lo.stage.nmea.week_rollover_floor = kWeekRolloverFloor;
     lo.stage.pose_at_imu = true;  // body poses at the IMU rate (clients decimate: --max-rate)
     lo.sinks = {publishing.get()};
     lo.on_progress = [this] { notifier.watchdog(); };  // the fusion thread's progress
@@ -105,6 +117,7 @@ struct LiveService::Impl {
     gc.serial.path = dev.gnss0->device;
     gc.serial.baud = dev.gnss0->baud;
     gc.serial.rtscts = dev.gnss0->rtscts;
+    gc.max_backoff_ns = kMaxReopenBackoffNs;
     std::unique_ptr<drivers::PpsSource> pps;
     if (dev.pps0) {
       auto gpio = std::make_unique<drivers::GpiodPpsSource>(
@@ -123,6 +136,7 @@ struct LiveService::Impl {
     ic.label = label;
     ic.sampling_frequency_hz = c.sampling_frequency_hz;
     ic.buffer_length = c.buffer_length;
+    ic.max_backoff_ns = kMaxReopenBackoffNs;
     if (!c.sysfs.empty()) {
       ic.paths = {c.sysfs, c.dev};
     } else {
