@@ -35,3 +35,12 @@ geoposed_test(app_tests SOURCES app/configuration_test.cpp app/reload_test.cpp
   LIBS geoposed::app geoposed::simulate nlohmann_json::nlohmann_json)
 target_compile_definitions(app_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
+
+# Fault injection end to end (issue 16): `geoposed run` with devices unplugged, flooded,
+# reset, and hostile clients beside a well-behaved one. ctest -L fault.
+add_executable(fault_process_tests fault_process_test.cpp)
+target_link_libraries(fault_process_tests PRIVATE geoposed::client geoposed::core
+  nlohmann_json::nlohmann_json geoposed_service_test_support util geoposed_test_support
+  GTest::gtest_main)
+target_include_directories(fault_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
+gtest_discover_tests(fault_process_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS fault)
