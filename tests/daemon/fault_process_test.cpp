@@ -11,6 +11,7 @@
 #include <sys/un.h>
 
 #include <condition_variable>
+#include <ctime>
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -452,6 +453,54 @@ TEST_F(FaultProcess, HostileClientsDoNotDisturbAWellBehavedOne) {
   phase("sleeper");
   const json st = status(rig_.socket());
   EXPECT_EQ(st.value("publish_dropped", 0), 0) << st.dump();
+  expect_clean();
+}
+
+// A host clock step: CLOCK_REALTIME jumps an hour ahead, then a day back, in the daemon's
+// process (libfaketime, LD_PRELOAD: changing the host's clock needs root). Everything
+// that matters runs on CLOCK_MONOTONIC: poses keep coming in order, stamped on the
+// monotonic clock, no IMU record is taken for bad, fixes keep coming. The step is seen
+// to take effect in the daemon's log timestamps (wall clock).
+TEST_F(FaultProcess, AHostClockStepChangesNothingOnTheMonotonicClock) {
+  const char* lib = "/usr/lib/x86_64-linux-gnu/faketime/libfaketimeMT.so.1";
+  if (!fs::exists(lib)) GTEST_SKIP() << lib << " missing: scripts/setup installs libfaketime";
+  const fs::path offset = rig_.dir() / "faketime";
+  write_file(offset, "+0\n");
+  server_.emplace(std::vector<std::string>{GEOPOSED_BINARY, "run", "--config",
+                                           (rig_.dir() / "geoposed.yaml").string()},
+                  std::vector<std::string>{std::string("LD_PRELOAD=") + lib,
+                                           "FAKETIME_TIMESTAMP_FILE=" + offset.string(),
+                                           "FAKETIME_NO_CACHE=1", "DONT_FAKE_MONOTONIC=1"});
+  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server_->err();
+  rig_.start();
+  watcher_.emplace(rig_.socket());
+  ASSERT_TRUE(watcher_->wait(Watcher::poses_after(0, 20), 15000)) << server_->err();
+  const std::uint64_t errors_before = sensor(status(rig_.socket()), "imu0", "errors");
+  for (const auto& [step, seconds] : {std::pair{"+3600", 3600}, std::pair{"-86400", -86400}}) {
+    write_file(offset, std::string(step) + "\n");
+    const std::size_t from = server_->err().size();
+    ASSERT_EQ(::kill(server_->pid(), SIGUSR1), 0);  // a log line stamped after the step
+    ASSERT_TRUE(wait_for_log(*server_, "SIGUSR1: ignored", 5000, from)) << server_->err();
+    const std::string& err = server_->err();
+    const std::size_t at = err.find("SIGUSR1: ignored", from);
+    const std::size_t begin = err.rfind('\n', at) == std::string::npos ? 0 : err.rfind('\n', at) + 1;
+    const std::string line = err.substr(begin, at - begin);
+    bool stepped = false;
+    for (int minute = -1; minute <= 1 && !stepped; ++minute) {
+      const std::time_t t = std::time(nullptr) + seconds + 60 * minute;
+      char when[32];
+      std::strftime(when, sizeof when, "[%Y-%m-%d %H:%M", std::localtime(&t));
+      stepped = line.find(when) != std::string::npos;
+    }
+    EXPECT_TRUE(stepped) << "the step " << step << " did not reach the daemon: " << line;
+    const std::int64_t now = monotonic_now_ns();
+    ASSERT_TRUE(watcher_->wait(Watcher::poses_after(now, 200), 5000)) << server_->err();
+    ASSERT_TRUE(watcher_->wait(Watcher::fixes_after(now, 2), 5000)) << server_->err();
+    const auto seen = watcher_->seen();
+    EXPECT_LT(std::llabs(seen.back().t_ns - monotonic_now_ns()), 3'000'000'000LL)
+        << "poses are not on the monotonic clock";
+  }
+  EXPECT_EQ(sensor(status(rig_.socket()), "imu0", "errors"), errors_before);
   expect_clean();
 }
 
