@@ -267,6 +267,7 @@ TEST_F(FaultProcess, GnssGarbageFloodIsCountedWhilePosesGoOn) {
   const std::int64_t begin = monotonic_now_ns();
   const std::uint64_t bytes = rig_.garbage(2'000'000'000);
   const std::int64_t end = monotonic_now_ns();
+  EXPECT_TRUE(watcher_->wait(Watcher::poses_after(end, 1), 5000));  // the window's poses are in
   int poses = 0;
   for (const auto& s : watcher_->seen())
     poses += !s.fix && s.initialised && s.t_ns > begin && s.t_ns < end;

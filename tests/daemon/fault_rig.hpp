@@ -13,6 +13,7 @@
 // Header-only; used by fault_process_test.cpp.
 
 #include <fcntl.h>
+#include <poll.h>
 #include <pty.h>
 #include <termios.h>
 #include <unistd.h>
@@ -70,18 +71,28 @@ class FaultRig {
     std::string error;
     return open_pty(error);
   }
-  /// Writes random bytes (CR/LF and '$' included) into the pty as fast as it takes them
-  /// for `ns` of host time; returns the bytes written.
+  /// Writes random bytes (CR/LF and '$' included) into the pty as fast as the daemon
+  /// takes them, for `ns` of host time; returns the bytes written. Not while the pty is
+  /// being replugged (it writes to the pty open when it starts, beside the player).
   std::uint64_t garbage(std::int64_t ns) {
+    int fd = -1;
+    {
+      std::lock_guard<std::mutex> lock(pty_mutex_);
+      fd = master_;
+    }
     std::mt19937_64 rng(16);
     std::vector<char> chunk(4096);
     std::uint64_t written = 0;
     const std::int64_t end = monotonic_now_ns() + ns;
     while (monotonic_now_ns() < end) {
       for (char& c : chunk) c = static_cast<char>(rng());
-      std::lock_guard<std::mutex> lock(pty_mutex_);
-      const ssize_t w = ::write(master_, chunk.data(), chunk.size());
-      if (w > 0) written += static_cast<std::uint64_t>(w);
+      const ssize_t w = ::write(fd, chunk.data(), chunk.size());
+      if (w > 0) {
+        written += static_cast<std::uint64_t>(w);
+      } else {
+        pollfd p{fd, POLLOUT, 0};  // full: wait until the daemon has read some
+        ::poll(&p, 1, 10);
+      }
     }
     return written;
   }
