@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -20,7 +21,11 @@
 #include "cli/progress.hpp"
 #include "commands.hpp"
 #include "geoposed/bench/batch.hpp"
+#include "geoposed/bench/markdown.hpp"
+#include "geoposed/bench/pairs.hpp"
+#include "geoposed/bench/plots.hpp"
 #include "geoposed/bench/report.hpp"
+#include "geoposed/bench/tum_checked.hpp"
 #include "geoposed/core/error.hpp"
 #include "geoposed/simulate/device_profile.hpp"
 
@@ -38,6 +43,12 @@ struct BenchArgs {
   std::string rpe_distances = "10,50,100";
   double max_gap_ms = 50.0;
   bool camera_timeshift = false;
+  std::string markdown_file;
+  std::string plots_dir;
+  // two TUM files
+  std::string estimate, reference;
+  double max_diff_s = 0.01;
+  bool pairs_from_reference = false;
   // batch
   std::string scenarios, profiles, seeds = "1";
   std::optional<double> duration;
@@ -119,16 +130,71 @@ std::vector<double> parse_distances(const std::string& text) {
   return out;
 }
 
-void emit(const nlohmann::ordered_json& j, const std::string& table, const BenchArgs& a) {
-  if (!a.json_file.empty()) {
-    std::ofstream out(a.json_file, std::ios::binary);
-    out << j.dump(2) << '\n';
-    if (!out) throw InputError(a.json_file, "cannot write");
+void write_file(const fs::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::binary);
+  out << text;
+  if (!out) throw InputError(file, "cannot write");
+}
+
+/// The Markdown report's file: --markdown FILE, else beside --json F as F's stem + ".md"
+/// (bench.json -> bench.md), else none.
+fs::path markdown_path(const BenchArgs& a) {
+  if (!a.markdown_file.empty()) return a.markdown_file;
+  if (a.json_file.empty()) return {};
+  fs::path p(a.json_file);
+  return p.replace_extension(".md");
+}
+
+/// Writes the JSON, the Markdown and the plots, and prints the report. A report whose
+/// plots could not be drawn is still complete: that is said on stderr, not an error.
+template <typename Report>
+void emit(const Report& report, const BenchArgs& a) {
+  const nlohmann::ordered_json j = to_json(report);
+  if (!a.json_file.empty()) write_file(a.json_file, j.dump(2) + "\n");
+  if (const fs::path md = markdown_path(a); !md.empty()) {
+    if (!a.json_file.empty() && fs::path(a.json_file) == md)
+      throw InputError(md, "the Markdown report would overwrite the JSON report; give --markdown");
+    write_file(md, format_markdown(report));
   }
   if (a.format == "json")
     std::cout << j.dump(2) << '\n';
   else
-    std::cout << table;
+    std::cout << format_table(report);
+  if (!a.plots_dir.empty()) {
+    write_plot_data(report, a.plots_dir);
+    const PlotOutcome plots = render_plots(a.plots_dir);
+    if (plots.ok) {
+      if (a.format != "json")
+        std::cout << "plots in " << a.plots_dir << ": " << fmt::format("{}", fmt::join(plots.pngs, ", "))
+                  << '\n';
+    } else {
+      std::cerr << "geoposed bench: " << plots.message << '\n';
+    }
+  }
+}
+
+int run_pairs(const BenchArgs& a, const EvaluateOptions& eval) {
+  if (a.estimate.empty() || a.reference.empty()) {
+    std::cerr << "geoposed bench: give both --estimate EST.tum and --reference REF.tum\n";
+    return 2;
+  }
+  if (!a.session.empty() || !a.scenarios.empty()) {
+    std::cerr << "geoposed bench: --estimate/--reference compare two files; do not also give "
+                 "SESSION or --scenarios\n";
+    return 2;
+  }
+  if (fs::is_directory(a.reference))
+    throw InputError(a.reference,
+                     "is a folder: --reference takes a TUM file (COLMAP models are not read yet)");
+  PairsOptions p;
+  p.alignment = eval.alignment;
+  p.rpe_deltas_m = eval.rpe_distances_m;
+  p.max_diff_ns = from_seconds(a.max_diff_s);
+  p.pairs_from_reference = a.pairs_from_reference;
+  const TumTrajectory est = read_tum_checked(a.estimate);
+  const TumTrajectory ref = read_tum_checked(a.reference);
+  emit(evaluate_pairs(est, ref, p), a);
+  return 0;
 }
 
 int run_bench(const BenchArgs& a) {
@@ -139,13 +205,14 @@ int run_bench(const BenchArgs& a) {
     eval.max_gap_ns = static_cast<DurationNs>(a.max_gap_ms * 1e6);
     eval.camera_timeshift = a.camera_timeshift;
 
+    if (!a.estimate.empty() || !a.reference.empty()) return run_pairs(a, eval);
     if (a.scenarios.empty()) {
       if (a.session.empty() || a.result_dir.empty()) {
         std::cerr << "geoposed bench: give SESSION and RESULT_DIR, or --scenarios (see --help)\n";
         return 2;
       }
       const RunReport report = evaluate_run(a.session, a.result_dir, eval);
-      emit(to_json(report), format_table(report), a);
+      emit(report, a);
       return 0;
     }
     if (!a.session.empty()) {
@@ -199,7 +266,7 @@ int run_bench(const BenchArgs& a) {
     BatchProgress progress(cli::progress_wanted(a.quiet));
     b.on_step = [&progress](const BatchStep& s) { progress.on_step(s); };
     const BatchReport report = run_batch(b);
-    emit(to_json(report), format_table(report), a);
+    emit(report, a);
     if (!report.all_runs_ok()) return 1;
     if (a.check && !report.all_targets_pass()) return 3;
     return 0;
@@ -221,6 +288,8 @@ void register_bench(CLI::App& app, int& exit_code) {
       "session's ground truth (docs/bench.md)");
   cmd->footer(
       "Single run:  geoposed bench SESSION RESULT_DIR [--align posyaw] [--json FILE]\n"
+      "Two files:   geoposed bench --estimate EST.tum --reference REF.tum [--align se3|sim3]\n"
+      "             [--max-diff 0.01] [--rpe-distances 1] (as evo_ape / evo_rpe --delta_unit m)\n"
       "Batch:       geoposed bench --scenarios square-walk,canyon-outage --seeds 1-20 --work DIR\n"
       "             [--profiles raw-iio,phone,car]\n"
       "             (runs `simulate` and `replay` for each scenario, profile and seed, then\n"
@@ -235,7 +304,25 @@ void register_bench(CLI::App& app, int& exit_code) {
                   "Alignment before ATE: none (default; output is geo-referenced), posyaw "
                   "(4-DoF), se3, sim3 (Umeyama)")
       ->check(CLI::IsMember({"none", "posyaw", "se3", "sim3"}));
-  cmd->add_option("--json", a->json_file, "Also write the JSON report to FILE");
+  cmd->add_option("--json", a->json_file,
+                  "Also write the JSON report to FILE, and the Markdown report beside it (FILE's "
+                  "stem + .md: bench.json -> bench.md)");
+  cmd->add_option("--markdown", a->markdown_file,
+                  "Write the Markdown report to FILE (instead of beside --json)");
+  cmd->add_option("--plots", a->plots_dir,
+                  "Write PNG plots and their CSV data to DIR (needs /usr/bin/python3 with "
+                  "python3-matplotlib; without it the report still comes out)");
+  auto* pairs = cmd->add_option_group("two files", "Any two TUM files, as evo does");
+  pairs->add_option("--estimate", a->estimate, "The estimated trajectory (TUM file)");
+  pairs->add_option("--reference", a->reference, "The reference trajectory (TUM file)");
+  pairs
+      ->add_option("--max-diff", a->max_diff_s,
+                   "Largest time difference [s] of associated stamps (evo's --t_max_diff; "
+                   "default 0.01)")
+      ->check(CLI::Range(0.0, 1e6));
+  pairs->add_flag("--pairs-from-reference", a->pairs_from_reference,
+                  "RPE pairs chosen on the reference's path (evo's --pairs_from_reference); "
+                  "default: on the aligned estimate's");
   cmd->add_option("--format", a->format, "What to print on stdout: table (default) or json")
       ->check(CLI::IsMember({"table", "json"}));
   cmd->add_option(

@@ -1,6 +1,7 @@
 #include "geoposed/bench/evaluate.hpp"
 
 #include <fmt/format.h>
+#include <numbers>
 
 #include <algorithm>
 #include <map>
@@ -207,6 +208,16 @@ RunReport evaluate_run(const fs::path& session_dir, const fs::path& result_dir,
       }
       t.ate = compute_ate(a.pairs, t.alignment, t.oriented, T_B_X.inverse());
       t.rpe = compute_rpe(a.pairs, t.alignment, t.oriented, options.rpe_distances_m);
+      for (const AssociatedPair& p : a.pairs) {
+        const Pose est{t.alignment.apply(p.T_W_X_est.q), t.alignment.apply(p.T_W_X_est.p)};
+        t.series.t_ns.push_back(p.t_ns);
+        t.series.p_est.push_back(est.p);
+        t.series.e_p.push_back(p.T_W_X_true.p - est.p);
+        if (!t.oriented) continue;
+        t.series.dtheta.push_back(pose_error(p.T_W_X_true, est).tail<3>());
+        t.series.rotation_deg.push_back(rotation_error(p.T_W_X_true.q, est.q).angle_rad * 180.0 /
+                                        std::numbers::pi);
+      }
     } catch (const std::invalid_argument& e) {
       t.error = e.what();
       t.ate = compute_ate({}, Alignment{}, t.oriented);

@@ -24,6 +24,15 @@ struct EvaluateOptions {
   bool camera_timeshift = false;
 };
 
+/// The per-pair errors of one trajectory, after the alignment, in time order (for plots).
+struct ErrorSeries {
+  std::vector<TimestampNs> t_ns;
+  std::vector<Eigen::Vector3d> p_est;    ///< aligned estimate in W
+  std::vector<Eigen::Vector3d> e_p;      ///< p_true - p'_est in W (east, north, up)
+  std::vector<Eigen::Vector3d> dtheta;   ///< Log(q'_est^-1 q_true), body frame (oriented only)
+  std::vector<double> rotation_deg;      ///< angle of the error rotation (oriented only)
+};
+
 /// The evaluation of one trajectory file.
 struct TrajectoryReport {
   std::string name;  ///< "filter", "camera", "keyframes", "gnss"
@@ -38,6 +47,7 @@ struct TrajectoryReport {
   Alignment alignment;
   AteResult ate;
   std::vector<RpeWindow> rpe;
+  ErrorSeries series;
 };
 
 /// NEES of filter.tum against the truth with filter_cov.csv (and filter_state.csv).
