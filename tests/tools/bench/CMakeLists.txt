@@ -5,6 +5,7 @@ target_link_libraries(geoposed_bench_test_support PUBLIC geoposed::bench geopose
 geoposed_test(bench_tests
   SOURCES nees_band_test.cpp association_test.cpp alignment_test.cpp metrics_test.cpp
           nees_test.cpp result_files_test.cpp evaluate_test.cpp batch_test.cpp
+          pairs_test.cpp
   LIBS geoposed_bench_test_support geoposed::bench geoposed::fusion)
 geoposed_test(bench_cli_tests
   SOURCES bench_cli_test.cpp
