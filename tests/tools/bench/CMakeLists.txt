@@ -8,7 +8,7 @@ geoposed_test(bench_tests
           pairs_test.cpp
   LIBS geoposed_bench_test_support geoposed::bench geoposed::fusion)
 geoposed_test(bench_cli_tests
-  SOURCES bench_cli_test.cpp
+  SOURCES bench_cli_test.cpp bench_pairs_cli_test.cpp
   LIBS geoposed_bench_test_support nlohmann_json::nlohmann_json)
 geoposed_test(fusion_targets_tests
   SOURCES fusion_targets_test.cpp
