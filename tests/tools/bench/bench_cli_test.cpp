@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "geoposed/core/tum.hpp"
+#include "png_check.hpp"
 #include "run.hpp"
 #include "synthetic.hpp"
 #include "temp_dir.hpp"
@@ -84,6 +85,28 @@ TEST(BenchCli, SingleRunJsonAndTable) {
   EXPECT_NE(table.out.find("0.500"), std::string::npos) << table.out;
   EXPECT_NE(table.out.find("absent: keyframes.tum"), std::string::npos) << table.out;
   EXPECT_NE(table.out.find("real-time factor 40.00"), std::string::npos) << table.out;
+}
+
+TEST(BenchCli, SingleRunMarkdownAndPlots) {
+  TempDir dir;
+  write_case(dir);
+  const auto r = run({GEOPOSED_BINARY, "bench", (dir / "s").string(), (dir / "out").string(),
+                      "--json", (dir / "bench.json").string(), "--plots",
+                      (dir / "plots").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string md = read_file(dir / "bench.md");
+  EXPECT_NE(md.find("| filter | 1201 | 1201 | 0.5000 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| gnss |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| position | 3 | 1201 |"), std::string::npos) << md;
+  // The plot data: truth, each trajectory, the filter's sigmas and NEES.
+  for (const char* csv : {"truth.csv", "filter.csv", "camera.csv", "gnss.csv", "filter_sigma.csv",
+                          "nees.csv"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "plots" / csv)) << csv;
+  if (const std::string why = testing::matplotlib_missing(); !why.empty()) GTEST_SKIP() << why;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  for (const char* png :
+       {"top_view.png", "position_error.png", "orientation_error.png", "nees.png"})
+    EXPECT_TRUE(testing::is_valid_png(dir / "plots" / png)) << png << "\n" << r.out;
 }
 
 TEST(BenchCli, ErrorsNameFileAndLine) {
@@ -165,9 +188,15 @@ TEST(BenchCli, BatchRunsSimulateAndReplayAndAggregates) {
 
   const auto r = run({GEOPOSED_BINARY, "bench", "--scenarios", "walk,overconfident", "--seeds",
                       "1-4", "--duration", "20", "--no-slam", "--work", (dir / "work").string(),
-                      "--geoposed", exe.string(), "--format", "json", "--check"});
+                      "--geoposed", exe.string(), "--format", "json", "--check", "--markdown",
+                      (dir / "batch.md").string(), "--plots", (dir / "plots").string()});
   EXPECT_EQ(r.exit_code, 3) << r.err;  // all runs ok, the overconfident targets fail
   const json j = json::parse(r.out);
+  const std::string md = read_file(dir / "batch.md");
+  EXPECT_NE(md.find("| walk | - | 4/4 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| overconfident | - | 3 | yes |"), std::string::npos) << md;
+  if (testing::matplotlib_missing().empty())
+    EXPECT_TRUE(testing::is_valid_png(dir / "plots/seeds.png")) << r.err;
   EXPECT_EQ(j["schema"], "geoposed-bench-batch");
   ASSERT_EQ(j["runs"].size(), 8u);
   for (const json& run : j["runs"]) EXPECT_TRUE(run["ok"].get<bool>()) << run["error"];
