@@ -77,13 +77,14 @@ def error_plots(d, meta, written):
         t = load(d, name + ".csv")
         if t["t"].size == 0:
             continue
-        label = STYLE.get(name, (name, {}))[0]
+        label, style = STYLE.get(name, (name, {}))
+        style = dict(style, lw=0.8) if style.get("ls") != "none" else style
         for k, ax in enumerate(axes):
-            ax.plot(t["t"], t["e" + "xyz"[k]], lw=0.8, label=label)
+            ax.plot(t["t"], t["e" + "xyz"[k]], label=label, **style)
     if sigma is not None and sigma["t"].size:
         for k, ax in enumerate(axes):
             s = 3 * sigma["s" + "xyz"[k]]
-            ax.fill_between(sigma["t"], -s, s, color="tab:blue", alpha=0.15, label="filter ±3σ")
+            ax.fill_between(sigma["t"], -s, s, color="tab:blue", alpha=0.12, label="filter ±3σ")
     for k, ax in enumerate(axes):
         ax.set_ylabel(["east", "north", "up"][k] + " error [m]" if meta["kind"] != "pairs"
                       else "xyz"[k] + " error [m]")
@@ -101,10 +102,11 @@ def error_plots(d, meta, written):
         t = load(d, name + ".csv")
         if t["t"].size == 0:
             continue
-        label = STYLE.get(name, (name, {}))[0]
-        axes[0].plot(t["t"], t["rot_deg"], lw=0.8, label=label)
+        label, style = STYLE.get(name, (name, {}))
+        style = dict(style, lw=0.8)
+        axes[0].plot(t["t"], t["rot_deg"], label=label, **style)
         for k in range(3):
-            axes[k + 1].plot(t["t"], np.degrees(t["dth" + "xyz"[k]]), lw=0.8, label=label)
+            axes[k + 1].plot(t["t"], np.degrees(t["dth" + "xyz"[k]]), label=label, **style)
     if sigma is not None and sigma["t"].size:
         for k in range(3):
             s = 3 * np.degrees(sigma["sth" + "xyz"[k]])
