@@ -21,6 +21,7 @@
 #include "cli/progress.hpp"
 #include "commands.hpp"
 #include "geoposed/bench/batch.hpp"
+#include "geoposed/bench/colmap_model.hpp"
 #include "geoposed/bench/markdown.hpp"
 #include "geoposed/bench/pairs.hpp"
 #include "geoposed/bench/plots.hpp"
@@ -183,17 +184,19 @@ int run_pairs(const BenchArgs& a, const EvaluateOptions& eval) {
                  "SESSION or --scenarios\n";
     return 2;
   }
-  if (fs::is_directory(a.reference))
-    throw InputError(a.reference,
-                     "is a folder: --reference takes a TUM file (COLMAP models are not read yet)");
   PairsOptions p;
   p.alignment = eval.alignment;
   p.rpe_deltas_m = eval.rpe_distances_m;
   p.max_diff_ns = from_seconds(a.max_diff_s);
   p.pairs_from_reference = a.pairs_from_reference;
   const TumTrajectory est = read_tum_checked(a.estimate);
-  const TumTrajectory ref = read_tum_checked(a.reference);
-  emit(evaluate_pairs(est, ref, p), a);
+  const bool colmap = fs::is_directory(a.reference);
+  const TumTrajectory ref = colmap ? read_colmap_model(a.reference) : read_tum_checked(a.reference);
+  PairsReport report = evaluate_pairs(est, ref, p);
+  if (colmap && p.alignment != AlignmentMethod::kSim3)
+    report.notes.push_back("the reference is a COLMAP model, in its own frame and scale: "
+                           "--align sim3 compares shapes");
+  emit(report, a);
   return 0;
 }
 
@@ -285,7 +288,7 @@ void register_bench(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "bench",
       "Accuracy benchmark: ATE, rotation errors, RPE, NEES and runtime of a replay against the "
-      "session's ground truth (docs/bench.md)");
+      "session's ground truth, or any two TUM files as evo does (docs/bench.md)");
   cmd->footer(
       "Single run:  geoposed bench SESSION RESULT_DIR [--align posyaw] [--json FILE]\n"
       "Two files:   geoposed bench --estimate EST.tum --reference REF.tum [--align se3|sim3]\n"
@@ -314,7 +317,9 @@ void register_bench(CLI::App& app, int& exit_code) {
                   "python3-matplotlib; without it the report still comes out)");
   auto* pairs = cmd->add_option_group("two files", "Any two TUM files, as evo does");
   pairs->add_option("--estimate", a->estimate, "The estimated trajectory (TUM file)");
-  pairs->add_option("--reference", a->reference, "The reference trajectory (TUM file)");
+  pairs->add_option("--reference", a->reference,
+                    "The reference trajectory: a TUM file, or a COLMAP sparse model folder "
+                    "(images.txt/.bin: camera poses, stamped by image names <timestamp_ns>.png)");
   pairs
       ->add_option("--max-diff", a->max_diff_s,
                    "Largest time difference [s] of associated stamps (evo's --t_max_diff; "

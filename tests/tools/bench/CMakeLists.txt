@@ -8,8 +8,8 @@ geoposed_test(bench_tests
           pairs_test.cpp
   LIBS geoposed_bench_test_support geoposed::bench geoposed::fusion)
 geoposed_test(bench_cli_tests
-  SOURCES bench_cli_test.cpp bench_pairs_cli_test.cpp
-  LIBS geoposed_bench_test_support nlohmann_json::nlohmann_json)
+  SOURCES bench_cli_test.cpp bench_pairs_cli_test.cpp colmap_model_test.cpp
+  LIBS geoposed_bench_test_support geoposed::bench nlohmann_json::nlohmann_json)
 geoposed_test(fusion_targets_tests
   SOURCES fusion_targets_test.cpp
   LIBS nlohmann_json::nlohmann_json)
