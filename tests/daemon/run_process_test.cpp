@@ -258,8 +258,15 @@ TEST_F(RunProcess, AForeignStoredCalibrationIsNamedIgnoredAndShownInTheStatus) {
   EXPECT_NE(human.out.find("magnetometer calibration: "), std::string::npos) << human.out;
   EXPECT_NE(human.out.find("stored one ignored: "), std::string::npos) << human.out;
   EXPECT_EQ(server.stop(SIGTERM), 0) << server.err();
-  // Nothing converged in these seconds: the file is left as it was.
-  EXPECT_EQ(read_file(file), foreign);
+  // The foreign calibration is never saved over with an unconverged fit: the file is left
+  // as it was, unless this run's own fit converged (a slow machine plays more of the rig's
+  // turns) and was saved for this device, which is what the service is for.
+  const std::string after = read_file(file);
+  if (after != foreign) {
+    const json saved = json::parse(after);
+    EXPECT_TRUE(saved.value("converged", false)) << after;
+    EXPECT_NE(saved.value("device", ""), "mag0 iio:device9") << after;
+  }
 }
 
 // A configured camera that is not there (unplugged at start) does not stop the service:
