@@ -149,12 +149,30 @@ std::optional<IioScanSetup> setup_iio_scan(const IioDriverConfig& config, bool e
     }
     c.index = static_cast<int>(*index);
     if (el != "timestamp") {
-      auto scale = read_number(sys / ("in_" + el + "_scale"));
-      if (!scale) scale = read_number(sys / ("in_" + type + "_scale"));
-      auto offset = read_number(sys / ("in_" + el + "_offset"));
-      if (!offset) offset = read_number(sys / ("in_" + type + "_offset"));
-      c.scale = scale.value_or(1.0);
-      c.offset = offset.value_or(0.0);
+      // The per-channel attribute, else the shared one, else the default; one that exists
+      // must hold a number (a driver's "nan" or garbage is an error naming the file, not
+      // a silent scale of 1).
+      const auto attribute = [&](const std::string& what, double fallback,
+                                 bool positive) -> std::optional<double> {
+        for (const fs::path& p : {sys / ("in_" + el + "_" + what), sys / ("in_" + type + "_" + what)}) {
+          const auto text = read_attr(p);
+          if (!text) continue;
+          const auto v = read_number(p);
+          if (!v || (positive && !(*v > 0.0))) {
+            error = p.string() + ": '" + text->substr(0, 40) + "' is not " +
+                    (positive ? "a number > 0" : "a finite number");
+            return std::nullopt;
+          }
+          return v;
+        }
+        return fallback;
+      };
+      const auto scale = attribute("scale", 1.0, true);
+      if (!scale) return std::nullopt;
+      const auto offset = attribute("offset", 0.0, false);
+      if (!offset) return std::nullopt;
+      c.scale = *scale;
+      c.offset = *offset;
     }
     s.channels.push_back(c);
   }

@@ -109,6 +109,25 @@ TEST_F(IioDriver, PerChannelScaleWinsOverTheSharedOne) {
   EXPECT_DOUBLE_EQ(s.channels[2].scale, 0.5);
 }
 
+TEST_F(IioDriver, AScaleOrOffsetThatIsNotANumberIsAnErrorNotAScaleOfOne) {
+  for (const char* bad : {"nan", "inf", "0", "-0.1", "0.5x", ""}) {
+    SCOPED_TRACE(bad);
+    write_attr_file(sysfs() / "in_accel_z_scale", bad);
+    std::string error;
+    EXPECT_FALSE(setup_iio_scan(config_, true, error));
+    EXPECT_NE(error.find("in_accel_z_scale"), std::string::npos) << error;
+    EXPECT_NE(error.find("is not a number > 0"), std::string::npos) << error;
+  }
+  fs::remove(sysfs() / "in_accel_z_scale");
+  write_attr_file(sysfs() / "in_anglvel_offset", "nan");
+  std::string error;
+  EXPECT_FALSE(setup_iio_scan(config_, true, error));
+  EXPECT_NE(error.find("in_anglvel_offset: 'nan' is not a finite number"), std::string::npos)
+      << error;
+  write_attr_file(sysfs() / "in_anglvel_offset", "-3");  // a negative offset is fine
+  EXPECT_TRUE(setup_iio_scan(config_, true, error)) << error;
+}
+
 TEST_F(IioDriver, SetupErrorsNameTheAttribute) {
   std::string error;
   write_attr_file(sysfs() / "scan_elements/in_anglvel_y_type", "le:s16/13>>0");
