@@ -54,6 +54,7 @@ class FakeV4l2 : public V4l2Syscalls {
   std::set<std::uint64_t> eagain_frames;   ///< DQBUF returns EAGAIN once before it
   std::set<std::uint64_t> error_frames;    ///< delivered with V4L2_BUF_FLAG_ERROR
   std::set<std::uint64_t> short_frames;    ///< delivered with bytesused = 10
+  std::map<std::uint64_t, DurationNs> stamp_offset;  ///< a wrong kernel stamp: this far off
   std::optional<std::uint64_t> unplug_at;  ///< unplugged when this frame is due
   DurationNs replug_after_ns = kNanosecondsPerSecond;
 
@@ -265,9 +266,10 @@ class FakeV4l2 : public V4l2Syscalls {
   void expose() {
     const std::uint64_t k = exposed++;
     const std::uint32_t seq = sequence_++;
-    const TimestampNs t = next_frame_ns;
+    const TimestampNs due = next_frame_ns;
     next_frame_ns += period_ns;
     if (skip_frames.count(k) || queued_.empty()) return;
+    const TimestampNs t = due + (stamp_offset.count(k) ? stamp_offset.at(k) : 0);
     const unsigned index = queued_.front();
     queued_.pop_front();
     std::vector<std::uint8_t>& buf = buffers_[index];

@@ -346,6 +346,24 @@ TEST(V4l2Camera, DropsFramesWhoseTimeGoesBack) {
     EXPECT_GT(got.frames[i].capture.t_ns, got.frames[i - 1].capture.t_ns);
 }
 
+// A frame stamped half a second ahead (a driver's bad stamp) is timed at its dequeue
+// instead; the good frames after it are not lost (as the IIO driver's were, issue 16).
+TEST(V4l2Camera, AStampAheadOfNowIsReplacedAndTheFramesAfterItAreKept) {
+  FakeV4l2 fake;
+  fake.stamp_offset[4] = 500'000'000;
+  Collector got;
+  V4l2Camera camera(fake, config_for(fake), [&] { return fake.clock(); }, got.callback(), quiet());
+  run(camera, fake, [&] { return fake.exposed >= 12; }, 10'000);
+  const V4l2CameraStats st = camera.stats();
+  EXPECT_EQ(st.stream.host_timestamps, 1u);
+  EXPECT_EQ(st.stream.bad_timestamps, 0u);
+  ASSERT_GE(got.frames.size(), 11u);
+  for (std::size_t i = 1; i < got.frames.size(); ++i) {
+    EXPECT_EQ(got.frames[i].capture.device_sequence, i);
+    EXPECT_GT(got.frames[i].capture.t_ns, got.frames[i - 1].capture.t_ns);
+  }
+}
+
 // Issue 14's acceptance test: 10,000 frames with EAGAIN, a skipped sequence number, an
 // unplug at frame 5,000 and a replug 1 s later, on the fake clock.
 TEST(V4l2Camera, TenThousandFramesThroughEagainADropAndAnUnplug) {

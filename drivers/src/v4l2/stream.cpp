@@ -11,7 +11,10 @@ namespace geoposed::drivers {
 namespace {
 
 constexpr DurationNs kMaxAge = 5 * kNanosecondsPerSecond;  // a kernel stamp may lag now
-constexpr DurationNs kMaxAhead = kNanosecondsPerSecond;    // ... or lead it
+// ... but never lead it: the kernel stamps a buffer before it can be dequeued. A stamp
+// ahead by more than clock-reading jitter is wrong, and taking it would drop every good
+// frame after it until its time had passed (as bad_timestamps).
+constexpr DurationNs kMaxAhead = 20'000'000;
 
 std::string errno_text(int neg_errno) { return std::strerror(-neg_errno); }
 
