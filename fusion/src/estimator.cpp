@@ -22,6 +22,13 @@ double yaw_of(const Eigen::Quaterniond& q_WB) {
   return std::atan2(R(1, 0), R(0, 0));
 }
 
+/// The rotation about W up that takes q_from's attitude nearest to q_to's: the yaw of
+/// q_to q_from^-1 (exact when their tilts agree) [rad].
+double yaw_between(const Eigen::Quaterniond& q_to, const Eigen::Quaterniond& q_from) {
+  const Eigen::Matrix3d E = (q_to * q_from.conjugate()).toRotationMatrix();
+  return std::atan2(E(1, 0), E(0, 0));
+}
+
 /// Variance of the filter's yaw: the body-frame orientation error along world up.
 double yaw_variance(const FilterState& st) {
   const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
@@ -41,7 +48,8 @@ ErrorCovariance yaw_held_projection(const NominalState& x) {
 /// InitialSigmas::roll_pitch_rad (the mean specific force holds walking accelerations).
 constexpr double kMovingTiltSigmaFactor = 3.0;
 
-/// Replaces the yaw of st by yaw_rad with variance sigma^2 (roll and pitch kept).
+/// Replaces the yaw of st by that of q_target (the rotation about W up between them) with
+/// variance sigma^2 (roll and pitch kept).
 /// q <- Rz(d) q = q Exp(d u), u = R^T e_z (world up in B).
 ///
 /// A wrong yaw does not stay in the yaw: on a turn the filter explains the horizontal
@@ -63,9 +71,9 @@ constexpr double kMovingTiltSigmaFactor = 3.0;
 /// on a turn the horizontal accelerations mis-rotated by a large yaw error still go into
 /// the tilt and biases beyond what the linearised covariance says (found: keeping their
 /// covariance at the alignment left 20-23 deg of yaw error on the GSF test circle).
-void reset_yaw(FilterState& st, double yaw_rad, double sigma_rad, const YawResetTuning& c,
-               const InitialSigmas& init, bool alignment) {
-  const double d = wrap_angle(yaw_rad - yaw_of(st.x.q_WB));
+void reset_yaw(FilterState& st, const Eigen::Quaterniond& q_target, double sigma_rad,
+               const YawResetTuning& c, const InitialSigmas& init, bool alignment) {
+  const double d = yaw_between(q_target, st.x.q_WB);
   const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
   st.x.q_WB = (Eigen::AngleAxisd(d, Eigen::Vector3d::UnitZ()) * st.x.q_WB).normalized();
   const Eigen::Matrix3d Pi = Eigen::Matrix3d::Identity() - u * u.transpose();
@@ -221,7 +229,7 @@ void Estimator::add_imu(const ImuSample& s) {
     return;
   }
   bool zupt = false;
-  if (config_.zupt.enabled && at_rest) {
+  if (config_.zupt.enabled && at_rest && !moving_zupt_veto(s.t_ns)) {
     const DurationNs period = from_seconds(1.0 / std::max(config_.zupt.max_rate_hz, 1e-3));
     if (!last_zupt_t_ || s.t_ns - *last_zupt_t_ >= period) {
       zupt = true;
@@ -230,6 +238,15 @@ void Estimator::add_imu(const ImuSample& s) {
   }
   advance(s, zupt);
   last_imu_ = s;
+  // The GSF's IMU corrected by the filter's biases as they are at rest (the ZUPT and
+  // zero-rate updates just applied observe them directly). In motion the biases take up
+  // what a held or wrong yaw mispredicts (measured on square-walk car: the vertical
+  // axis's gyro bias 0.4-1.0 deg/s off at the alignment, and a bank fed it aligned 20-50
+  // deg off where the true bias gives 0-3; YawReset test: a filter 60 deg off fed the
+  // bank a bias that kept it from ever becoming confident): they would make the bank
+  // share the filter's error, the one thing it is there to detect.
+  if (zupt)
+    initializer_.set_gsf_bias(history_.back().state.x.b_g, history_.back().state.x.b_a);
   initializer_.add_imu_after_init(s);
   if (yaw_aligned_) {
     check_yaw_reset();
@@ -237,6 +254,14 @@ void Estimator::add_imu(const ImuSample& s) {
     check_yaw_alignment();
   }
   prune();
+}
+
+bool Estimator::moving_zupt_veto(TimestampNs t) const {
+  const ZuptTuning& z = config_.zupt;
+  const DurationNs window = from_seconds(z.moving_window_s);
+  if (gnss_moving_t_ && t - *gnss_moving_t_ <= window && *gnss_moving_t_ - t <= window) return true;
+  if (last_gnss_velocity_t_ && t - *last_gnss_velocity_t_ <= window) return false;  // GNSS: at rest
+  return history_.back().state.x.v_WB.head<2>().norm() > z.moving_speed_filter_mps;
 }
 
 void Estimator::check_yaw_reset() {
@@ -251,9 +276,10 @@ void Estimator::check_yaw_reset() {
   const FilterState& st = history_.back().state;
   const double sigma_gsf = gsf.yaw_sigma();
   const double yaw_f = yaw_of(st.x.q_WB);
-  const double yaw_g = yaw_of(gsf.q_WB());
+  const Eigen::Quaterniond q_g = gsf.q_WB();
+  const double yaw_g = yaw_of(q_g);
   const double sigma_f = std::sqrt(std::max(yaw_variance(st), 0.0));
-  const double diff = std::fabs(wrap_angle(yaw_g - yaw_f));
+  const double diff = std::fabs(yaw_between(q_g, st.x.q_WB));
   const bool failure = gsf.updates() >= c.min_gsf_updates && sigma_gsf < c.max_gsf_sigma_rad &&
                        diff > c.min_difference_rad &&
                        diff > c.n_sigma * std::sqrt(sigma_f * sigma_f + sigma_gsf * sigma_gsf);
@@ -283,7 +309,7 @@ void Estimator::check_yaw_reset() {
   }
   Queued q;
   q.t_ns = st.x.t_ns;
-  q.m = YawReset{yaw_g, sigma_gsf, false};
+  q.m = YawReset{q_g, sigma_gsf, false};
   enqueue(std::move(q));
 }
 
@@ -307,7 +333,7 @@ void Estimator::check_yaw_alignment() {
     return;
   Queued q;
   q.t_ns = history_.back().state.x.t_ns;
-  q.m = YawReset{yaw_of(gsf.q_WB()), std::max(gsf.yaw_sigma(), config_.init.sigmas.yaw_gsf_min_rad),
+  q.m = YawReset{gsf.q_WB(), std::max(gsf.yaw_sigma(), config_.init.sigmas.yaw_gsf_min_rad),
                  true};
   enqueue(std::move(q));
   yaw_aligned_ = !history_.back().aux.yaw_held;
@@ -327,6 +353,20 @@ void Estimator::add_gnss(const GnssFix& fix) {
 void Estimator::add_gnss(const GnssMeasurement& m) {
   if (m.magnetic_variation_rad) gnss_declination_rad_ = m.magnetic_variation_rad;
   initializer_.add_gnss(m);  // before and after initialisation: the yaw GSF
+  if (m.velocity) {
+    const Eigen::Vector2d v = m.velocity->v_WA.head<2>();
+    const double speed = v.norm();
+    // (its sigma along the direction of travel)
+    const double sigma =
+        speed > 1e-9
+            ? std::sqrt(std::max(v.dot(m.velocity->cov_W.topLeftCorner<2, 2>() * v), 0.0)) / speed
+            : 0.0;
+    if (std::isfinite(speed) && speed > config_.zupt.moving_speed_mps + 3.0 * sigma &&
+        (!gnss_moving_t_ || m.t_ns > *gnss_moving_t_))
+      gnss_moving_t_ = m.t_ns;
+    if (std::isfinite(speed) && (!last_gnss_velocity_t_ || m.t_ns > *last_gnss_velocity_t_))
+      last_gnss_velocity_t_ = m.t_ns;
+  }
   if (!running()) {
     ++counters_.measurements_before_init;
     if (!pre_init_fix_ || m.t_ns >= pre_init_fix_->t_ns) pre_init_fix_ = m;
@@ -706,7 +746,7 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     return;
   }
   if (const auto* y = std::get_if<YawReset>(&q.m)) {
-    reset_yaw(st, y->yaw_rad, y->sigma_rad, config_.yaw_reset, config_.init.sigmas, y->alignment);
+    reset_yaw(st, y->q_WB_gsf, y->sigma_rad, config_.yaw_reset, config_.init.sigmas, y->alignment);
     if (y->alignment) aux.yaw_held = false;
     return;
   }
@@ -748,6 +788,17 @@ std::optional<FilterState> Estimator::state_at(TimestampNs t, double max_extrapo
   return st;
 }
 
+bool Estimator::orientation_valid_at(TimestampNs t) const {
+  if (!initialised()) return false;
+  if (t >= history_.back().imu.t_ns) return true;
+  if (t < history_.front().imu.t_ns) return !history_.front().aux.yaw_held;
+  // The last entry at or before t (an alignment inside the interval after it counts
+  // from the next entry: at most one IMU period conservative).
+  std::size_t k = entry_before(t);
+  if (k + 1 < history_.size() && history_[k + 1].imu.t_ns == t) ++k;
+  return !history_[k].aux.yaw_held;
+}
+
 PoseEstimate Estimator::to_pose_estimate(const FilterState& s, bool initialised) {
   PoseEstimate e;
   e.t_ns = s.x.t_ns;
@@ -764,7 +815,7 @@ PoseEstimate Estimator::to_pose_estimate(const FilterState& s, bool initialised)
 }
 
 std::optional<PoseEstimate> Estimator::position_estimate(std::optional<TimestampNs> t) const {
-  if (initialised()) return std::nullopt;
+  if (initialised() && (!t || orientation_valid_at(*t))) return std::nullopt;
   if (running()) {  // unaligned: the filter's position and velocity, its orientation not
     const auto st = t ? state_at(*t) : std::optional<FilterState>(state());
     if (!st) return std::nullopt;

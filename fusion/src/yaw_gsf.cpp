@@ -14,6 +14,18 @@ void YawGsf::set_tilt(const Eigen::Vector3d& f_B) {
   tilt_set_ = true;
 }
 
+void YawGsf::set_bias(const Eigen::Vector3d& b_g, const Eigen::Vector3d& b_a) {
+  if (b_g.allFinite()) b_g_ = b_g;
+  if (b_a.allFinite()) b_a_ = b_a;
+}
+
+ImuSample YawGsf::corrected(const ImuSample& s) const {
+  ImuSample c = s;
+  c.w_B -= b_g_;
+  c.a_B -= b_a_;
+  return c;
+}
+
 void YawGsf::add_imu(const ImuSample& s) {
   pending_.push_back(s);
   const TimestampNs horizon = s.t_ns - from_seconds(config_.max_delay_s);
@@ -26,23 +38,38 @@ void YawGsf::add_imu(const ImuSample& s) {
 // Rotates the gyro rate so that the predicted "up" of q_WB moves towards the measured
 // specific force, whose expected value in W is gravity plus the centripetal acceleration
 // w_z x v of a turn (without that term a steady turn tilts the estimate until it hides
-// the very acceleration that makes yaw observable). Only near 1 g in magnitude.
+// the very acceleration that makes yaw observable). Only near 1 g in magnitude. The gain
+// falls with the longitudinal acceleration GNSS shows (it has no yaw-free model here:
+// gyro only while it lasts). (PX4's smooth de-weighting by |f| against g per sample,
+// ahrsCalcAccelGain, was tried: on the 1 Hz GSF test circle the per-sample noise of |f|
+// took the estimator's yaw from 4.9 to 9-12 deg off.)
 Eigen::Vector3d YawGsf::tilt_corrected_rate(const Eigen::Quaterniond& q_WB,
                                             const Eigen::Vector2d* v_EN, const ImuSample& s) const {
   Eigen::Vector3d w = s.w_B;
   const double f = s.a_B.norm();
-  if (!(f > 0.5 * config_.gravity_mps2 && f < 1.5 * config_.gravity_mps2)) return w;
+  const double g = config_.gravity_mps2;
+  if (!(f > 0.5 * g && f < 1.5 * g)) return w;
+  // The GNSS acceleration less the centripetal part the correction models (|w_z| |v|,
+  // perpendicular to the velocity): the longitudinal acceleration it cannot model.
+  const double w_z = (q_WB * s.w_B).z();
+  const double a_c = v_EN ? std::fabs(w_z) * speed_ : 0.0;
+  const double a_long = std::sqrt(std::max(accel_h_ * accel_h_ - a_c * a_c, 0.0));
+  const double k_a = config_.tilt_accel_limit_mps2 > 0.0
+                         ? 1.0 - std::min(a_long / config_.tilt_accel_limit_mps2, 1.0)
+                         : 1.0;
+  const double gain = config_.tilt_gain_per_s * k_a * k_a;
+  if (!(gain > 0.0)) return w;
   Eigen::Vector3d f_W = config_.gravity_mps2 * Eigen::Vector3d::UnitZ();
   if (v_EN) {
-    const double w_z = (q_WB * s.w_B).z();
     f_W.x() -= w_z * v_EN->y();
     f_W.y() += w_z * v_EN->x();
   }
   const Eigen::Vector3d up_B = q_WB.conjugate() * f_W.normalized();
-  return w + config_.tilt_gain_per_s * (s.a_B / f).cross(up_B);
+  return w + gain * (s.a_B / f).cross(up_B);
 }
 
-void YawGsf::propagate(const ImuSample& s) {
+void YawGsf::propagate(const ImuSample& raw) {
+  const ImuSample s = corrected(raw);
   if (!tilt_set_) {
     last_t_ = s.t_ns;
     return;
@@ -82,6 +109,18 @@ void YawGsf::add_velocity(TimestampNs t_ns, const Eigen::Vector2d& z, const Eige
     propagate(pending_.front());
     pending_.pop_front();
   }
+  // The horizontal acceleration over the newest accel_window_s (or more) of velocities.
+  if (!recent_v_.empty() && t_ns <= recent_v_.back().first) recent_v_.clear();  // time went back
+  recent_v_.emplace_back(t_ns, z);
+  const TimestampNs window = from_seconds(config_.accel_window_s);
+  while (recent_v_.size() > 2 && t_ns - recent_v_[1].first >= window) recent_v_.pop_front();
+  const double span = to_seconds(t_ns - recent_v_.front().first);
+  if (span > 5.0 * config_.accel_window_s + 1.0) {
+    accel_h_ = 0.0;  // a gap: no acceleration known
+  } else if (span >= 0.5 * config_.accel_window_s) {
+    accel_h_ = (z - recent_v_.front().second).norm() / span;
+  }
+  speed_ = z.norm();
   if (!tilt_set_) return;
   const double floor2 = config_.velocity_sigma_floor_mps * config_.velocity_sigma_floor_mps;
   const Eigen::Matrix2d R = cov + floor2 * Eigen::Matrix2d::Identity();
@@ -179,7 +218,7 @@ Eigen::Quaterniond YawGsf::q_WB() const {
   // On to the newest IMU sample with the gyro alone.
   std::optional<TimestampNs> t = last_t_;
   for (const ImuSample& s : pending_) {
-    if (t && s.t_ns > *t) q = q * quat_exp(s.w_B * to_seconds(s.t_ns - *t));
+    if (t && s.t_ns > *t) q = q * quat_exp((s.w_B - b_g_) * to_seconds(s.t_ns - *t));
     t = s.t_ns;
   }
   return q.normalized();

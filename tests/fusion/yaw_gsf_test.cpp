@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
+#include <vector>
+#include <algorithm>
 
 #include "geoposed/fusion/so3.hpp"
 #include "synthetic.hpp"
@@ -107,6 +110,99 @@ TEST(YawGsf, WeightsStayNormalised) {
   // Garbage is ignored rather than poisoning the bank.
   gsf.add_velocity(sc.imu.back().t_ns, Eigen::Vector2d(NAN, 0.0), Eigen::Matrix2d::Identity());
   EXPECT_TRUE(std::isfinite(gsf.yaw()));
+}
+
+}  // namespace
+}  // namespace geoposed::fusion
+
+namespace geoposed::fusion {
+namespace {
+
+/// A car pulling away from rest on a straight road (issue 11's easiest GSF case): at rest
+/// for rest_s, then accel_mps2 East-North-east until speed_mps, then cruising. The device
+/// is mounted at yaw_offset_rad from the direction of travel with a small roll/pitch;
+/// its IMU has constant biases (the `car` profile's ranges: gyro up to 0.02 rad/s, accel
+/// up to 0.15 m/s^2), GNSS velocity at 5 Hz with 0.1 m/s noise, delivered latency_s late.
+struct CarRun {
+  std::vector<double> yaw_error, sigma;  ///< at each GNSS update
+  double final_error = 0.0, final_sigma = 0.0;
+};
+
+CarRun run_car(double yaw_offset_rad, bool feed_bias, std::uint64_t seed, double latency_s = 0.2,
+               bool biased_imu = true) {
+  constexpr double kRate = 200.0, kRest = 4.0, kAccel = 2.0, kSpeed = 12.0, kDuration = 25.0;
+  const double course = 0.4;  // of the road, counter-clockwise from East
+  const Eigen::Vector3d b_g = biased_imu ? Eigen::Vector3d(0.015, -0.012, 0.01) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d b_a = biased_imu ? Eigen::Vector3d(0.12, -0.08, 0.1) : Eigen::Vector3d::Zero();
+  const Eigen::Quaterniond q_WB = (Eigen::AngleAxisd(course + yaw_offset_rad, Eigen::Vector3d::UnitZ()) *
+                                   Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY()) *
+                                   Eigen::AngleAxisd(-0.03, Eigen::Vector3d::UnitX()))
+                                      .normalized();
+  const Eigen::Vector3d dir(std::cos(course), std::sin(course), 0.0);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const auto speed = [&](double t) { return std::clamp((t - kRest) * kAccel, 0.0, kSpeed); };
+  YawGsf gsf;
+  if (feed_bias) gsf.set_bias(b_g, b_a);  // what the running filter has learned
+  const TimestampNs t0 = 1'000'000'000;
+  std::vector<std::pair<TimestampNs, Eigen::Vector2d>> in_flight;
+  CarRun r;
+  const int n = static_cast<int>(kDuration * kRate);
+  for (int i = 0; i <= n; ++i) {
+    const double t = i / kRate;
+    const double a = (t > kRest && speed(t) < kSpeed) ? kAccel : 0.0;
+    ImuSample s;
+    s.t_ns = t0 + from_seconds(t);
+    s.w_B = b_g + 0.003 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    s.a_B = q_WB.conjugate() * (a * dir + kStandardGravity * Eigen::Vector3d::UnitZ()) + b_a +
+            0.05 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    if (i == 0) gsf.set_tilt(feed_bias ? Eigen::Vector3d(s.a_B - b_a) : s.a_B);
+    gsf.add_imu(s);
+    if (i % 40 == 0)
+      in_flight.emplace_back(s.t_ns, (speed(t) * dir).head<2>() +
+                                         0.1 * Eigen::Vector2d(n01(rng), n01(rng)));
+    while (!in_flight.empty() && in_flight.front().first + from_seconds(latency_s) <= s.t_ns) {
+      gsf.add_velocity(in_flight.front().first, in_flight.front().second,
+                       0.01 * Eigen::Matrix2d::Identity());
+      in_flight.erase(in_flight.begin());
+      if (gsf.updates() > 0) {
+        r.yaw_error.push_back(yaw_error(gsf.q_WB(), q_WB));
+        r.sigma.push_back(gsf.yaw_sigma());
+      }
+    }
+  }
+  r.final_error = yaw_error(gsf.q_WB(), q_WB);
+  r.final_sigma = gsf.yaw_sigma();
+  return r;
+}
+
+// Issue 11: on the car profiles the bank converged 40-120 deg off while claiming 6-11 deg.
+// Its tilt, corrected towards the specific force at full gain while the car accelerates,
+// went 5-10 deg off, and an unremoved gyro bias holds it b/gain off even at rest. With
+// the filter's biases and the tilt de-weighted under GNSS acceleration: whatever the
+// mounting, within 5 deg at the end, and whenever the bank claims less than 15 deg (the
+// initialiser's threshold) its error is within 3 sigma.
+TEST(YawGsf, ACarPullingAwayWithBiasesAndLatencyAlignsWhereItClaims) {
+  for (double offset : {0.0, 1.2, -2.0, 3.0}) {
+    SCOPED_TRACE(offset);
+    const CarRun r = run_car(offset, /*feed_bias=*/true, 3);
+    EXPECT_LT(std::fabs(r.final_error), 5.0 * std::numbers::pi / 180.0);
+    EXPECT_LT(r.final_sigma, 15.0 * std::numbers::pi / 180.0);
+    for (std::size_t k = 0; k < r.sigma.size(); ++k) {
+      if (r.sigma[k] < 0.26) {
+        EXPECT_LT(std::fabs(r.yaw_error[k]), 3.0 * r.sigma[k]) << "update " << k;
+      }
+    }
+  }
+}
+
+TEST(YawGsf, BiasesSetAreRemovedFromTheSamples) {
+  // A bank given the IMU's biases behaves as one fed bias-free samples (to rounding).
+  const CarRun with = run_car(1.2, /*feed_bias=*/true, 5);
+  const CarRun clean = run_car(1.2, /*feed_bias=*/false, 5, 0.2, /*biased_imu=*/false);
+  ASSERT_EQ(with.yaw_error.size(), clean.yaw_error.size());
+  EXPECT_NEAR(with.final_error, clean.final_error, 1e-6);
+  EXPECT_NEAR(with.final_sigma, clean.final_sigma, 1e-6);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <numbers>
+#include <optional>
 #include <string>
 
 #include "geoposed/fusion/chi_square.hpp"
@@ -195,6 +196,63 @@ TEST(YawReset, WhileUnalignedThePositionEstimateIsTheFiltersOwn) {
   RecordProperty("worst_position_nees", std::to_string(worst_nees));
   EXPECT_GT(held_rows, 20u);
   EXPECT_LT(worst_nees, 16.27);  // chi2(3) at 0.999
+}
+
+}  // namespace
+}  // namespace geoposed::fusion
+
+namespace geoposed::fusion {
+namespace {
+
+// No pose with an orientation from before its alignment (issue 11: the first filter.tum
+// rows after an alignment were 100-160 deg off, the next ones right). The replay writes a
+// pose at each GNSS fix's time, and a fix arrives up to 300 ms late: state_at(t_fix) of a
+// fix older than the alignment carries the unaligned yaw. Asserted: just after the
+// alignment such a time exists (state_at() there is far off) and orientation_valid_at()
+// says false for it; every time it says true for has the aligned yaw (within the GSF's
+// 15 deg) and is at or after the alignment.
+TEST(YawReset, NoOrientationFromBeforeTheAlignmentIsValid) {
+  auto [sc, cfg] = testing::magnetometer_free_circle(120.0, 29);
+  cfg.mag.enabled = true;  // a calibration awaited that never converges: unaligned start
+  cfg.mag.calibrate = true;
+  Estimator est(cfg);
+  const DurationNs latency{300'000'000};
+  std::optional<TimestampNs> aligned_at;
+  double worst_valid = 0.0, worst_invalid = 0.0;
+  std::size_t invalid_after_alignment = 0, valid = 0;
+  testing::feed(
+      est, sc, [&](std::size_t) { return latency; },
+      [&](std::size_t k) {
+        if (!est.initialised()) {
+          EXPECT_FALSE(est.orientation_valid_at(est.state().x.t_ns - latency));
+          return;
+        }
+        if (!aligned_at) aligned_at = est.state().x.t_ns;
+        if (k < 60) return;
+        const TimestampNs t = sc.truth[k - 60].t_ns;  // 300 ms back at 200 Hz
+        const auto st = est.state_at(t);
+        ASSERT_TRUE(st);
+        const NominalState& truth = sc.truth[k - 60];
+        const double e =
+            std::fabs((truth.q_WB * quat_log(st->x.q_WB.conjugate() * truth.q_WB)).z());
+        if (est.orientation_valid_at(t)) {
+          ++valid;
+          worst_valid = std::max(worst_valid, e);
+          EXPECT_GE(t, *aligned_at - latency);
+        } else {
+          ++invalid_after_alignment;
+          worst_invalid = std::max(worst_invalid, e);
+        }
+      },
+      /*use_mag=*/false);
+  RecordProperty("worst_invalid_deg", std::to_string(worst_invalid * 180.0 / std::numbers::pi));
+  ASSERT_TRUE(aligned_at);
+  EXPECT_GT(valid, 1000u);
+  EXPECT_GT(invalid_after_alignment, 0u);  // the fixes in flight at the alignment
+  EXPECT_LE(invalid_after_alignment, 61u);
+  EXPECT_LT(worst_valid, 15.0 * std::numbers::pi / 180.0);
+  // (what the replay published there before: seed 29's held yaw is tens of degrees off)
+  EXPECT_GT(worst_invalid, 20.0 * std::numbers::pi / 180.0);
 }
 
 }  // namespace

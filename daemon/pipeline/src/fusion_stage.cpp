@@ -117,7 +117,8 @@ void FusionStage::process(const Sample& sample) {
     ++stats_.frames;
     // The frame was exposed at t_cam on the camera's clock, t_imu = t_cam + timeshift.
     const TimestampNs t_imu = frame->t_ns + timeshift_cam_imu_ns_;
-    if (!estimator_ || !estimator_->initialised()) {
+    // (a frame older than the yaw's alignment has no valid orientation either)
+    if (!estimator_ || !estimator_->orientation_valid_at(t_imu)) {
       sink_.on_unposed_frame(*frame, t_imu);
       return;
     }
@@ -150,7 +151,9 @@ void FusionStage::on_fix(const GnssFix& fix) {
   sink_.on_gnss_fix(fix, p_W);
   if (!estimator_) return;
   estimator_->add_gnss(fix);
-  if (fix.has_position() && estimator_->initialised()) {
+  // A fix older than the yaw's alignment (by its latency) gets the position estimate:
+  // its state still has the unaligned yaw.
+  if (fix.has_position() && estimator_->orientation_valid_at(fix.t_ns)) {
     emit_filter_pose(fix.t_ns);
   } else if (fix.has_position()) {
     // Not initialised (yaw not yet observable): what GNSS determines, from the first fix

@@ -100,14 +100,20 @@ class Estimator {
   /// measurements up to t), or up to max_extrapolation_s past the latest sample (IMU
   /// held). Empty outside.
   std::optional<FilterState> state_at(TimestampNs t, double max_extrapolation_s = 0.1) const;
+  /// Whether the orientation of state_at(t) is aligned: initialised() and t at or after
+  /// the alignment (the history entry at or before t no longer holds the yaw). A time
+  /// before it (a GNSS fix or a frame older than the alignment, by its latency) has a
+  /// state whose yaw is the unaligned one: no full pose may be published from it.
+  bool orientation_valid_at(TimestampNs t) const;
   /// The pose estimate of B at the latest sample: p, q, v and the 6x6 [dp, dtheta] cov.
   PoseEstimate pose_estimate() const;
   /// Before initialised(): the body's position and velocity, orientation not valid.
   /// Not running yet: from the latest usable GNSS fix alone (gnss_only_estimate.hpp; its
   /// time is the fix's). Running unaligned (an unaligned start, yaw held until the
   /// calibrated heading or the GSF aligns it): the filter's own position and velocity at
-  /// t (state_at(t); t empty: the latest sample), with their covariance. Empty before the
-  /// first fix and once initialised (pose_estimate() then has everything).
+  /// t (state_at(t); t empty: the latest sample), with their covariance; also once
+  /// initialised for a t before the alignment (orientation_valid_at). Empty before the
+  /// first fix and once initialised for a t after it (pose_estimate() has everything).
   std::optional<PoseEstimate> position_estimate(std::optional<TimestampNs> t = std::nullopt) const;
   static PoseEstimate to_pose_estimate(const FilterState& s, bool initialised);
 
@@ -136,7 +142,10 @@ class Estimator {
     std::optional<double> ref_norm_uT, ref_incl_rad;  ///< disturbance-check reference
   };
   struct YawReset {
-    double yaw_rad = 0.0;  ///< the GSF's yaw at the reset time
+    /// The GSF's attitude at the reset time: the reset turns the filter's about W up by
+    /// the yaw of q_WB_gsf q_WB^-1 (not by a difference of ZYX yaws, which a body x axis
+    /// near vertical makes arbitrary when the two tilts differ slightly).
+    Eigen::Quaterniond q_WB_gsf = Eigen::Quaterniond::Identity();
     double sigma_rad = 0.0;
     bool alignment = false;  ///< of an unaligned start (the biases keep their world effect)
   };
@@ -184,6 +193,11 @@ class Estimator {
   std::optional<ImuSample> last_imu_;
   int consecutive_gaps_ = 0;
   std::optional<TimestampNs> last_zupt_t_;
+  /// The newest GNSS velocity that says the body moves (its horizontal speed beyond
+  /// ZuptTuning::moving_speed_mps + 3 sigma): no ZUPT near it (moving_zupt_veto()).
+  std::optional<TimestampNs> gnss_moving_t_;
+  std::optional<TimestampNs> last_gnss_velocity_t_;  ///< of the newest GNSS velocity
+  bool moving_zupt_veto(TimestampNs t) const;
   std::optional<TimestampNs> last_mag_t_;
   std::optional<double> gnss_declination_rad_;
   std::optional<double> field_norm_uT_, field_incl_rad_;

@@ -74,6 +74,14 @@ struct ZuptTuning {
   double sigma_v_mps = 0.02;
   bool zero_rate = true;      ///< also the zero-angular-rate update of the gyro bias
   double max_rate_hz = 10.0;  ///< at most this many ZUPTs per second
+  /// A car cruising on a smooth road looks at rest to the IMU (no vibration, |f| = g, no
+  /// rotation): no ZUPT while the newest GNSS velocity (within moving_window_s) shows a
+  /// horizontal speed above this + 3 sigma, or, without one, while the filter's own
+  /// horizontal speed is above moving_speed_filter_mps (measured: ZUPTs at 8 m/s zeroed
+  /// the velocity of street-drive's car, which then gated the GNSS and ran 50-150 m off).
+  double moving_speed_mps = 0.5;
+  double moving_window_s = 1.5;
+  double moving_speed_filter_mps = 1.0;
 };
 
 /// Reset of the running filter's yaw from the yaw GSF (PX4 EKF2's resetYawToEKFGSF, its

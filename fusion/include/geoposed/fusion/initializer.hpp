@@ -112,6 +112,10 @@ class Initializer {
   void set_gsf_tilt(const Eigen::Quaterniond& q_WB) {
     if (!gsf_.tilt_set()) gsf_.set_tilt(q_WB.conjugate() * Eigen::Vector3d::UnitZ());
   }
+  /// The running filter's IMU bias estimates, for the GSF (YawGsf::set_bias).
+  void set_gsf_bias(const Eigen::Vector3d& b_g, const Eigen::Vector3d& b_a) {
+    gsf_.set_bias(b_g, b_a);
+  }
   const YawGsf& gsf() const { return gsf_; }
   /// The latest usable fix: after try_initialise() succeeded, the one whose position the
   /// state took (its error is in the initial position, and so correlated with later fixes).

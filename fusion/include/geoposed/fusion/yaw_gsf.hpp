@@ -9,7 +9,14 @@
 //
 // Attitude: before the first velocity, one tilt estimate R_t (gyro integration from the
 // first specific force, corrected towards gravity by a slow complementary gain; its yaw
-// is arbitrary). The first velocity starts kModels models at R_k = Rz(psi_k) R_t, psi_k
+// is arbitrary). The gyro and accelerometer are corrected by the biases set_bias() gives
+// (the running filter's estimates, as PX4 passes its EKF's gyro bias to EKFGSF_yaw): an
+// uncorrected gyro bias b holds the complementary tilt b / gain off (0.02 rad/s at
+// 0.3/s: 3.8 deg), and a tilt error turns gravity into a horizontal acceleration that
+// only a wrong yaw can explain. The correction towards gravity is de-weighted while the
+// GNSS velocities say the body accelerates along its path (a car pulling away: the
+// specific force is then not "up" and, at full gain, pulls the tilt 5-10 deg off within
+// seconds); the centripetal part of a turn is modelled instead (below). The first velocity starts kModels models at R_k = Rz(psi_k) R_t, psi_k
 // evenly spread; from then on each model integrates its own attitude, its tilt corrected
 // towards gravity plus the centripetal acceleration of its own velocity. Each model is an
 // EKF over (v_E, v_N, dpsi):
@@ -36,6 +43,11 @@ struct YawGsfConfig {
   double yaw_noise_rad_s = 0.02;  ///< yaw random walk incl. gyro bias [rad/s /sqrt(Hz)]
   double velocity_sigma_floor_mps = 0.3;  ///< added to the fix's sigma (latency, gait)
   double tilt_gain_per_s = 0.3;           ///< complementary tilt correction towards gravity
+  /// The tilt gain falls as (1 - |a_l| / this)^2, to 0 at and above it [m/s^2], with a_l
+  /// the horizontal acceleration the GNSS velocities show (over at least accel_window_s)
+  /// less the centripetal part |w_z| |v| (which the correction models): the longitudinal.
+  double tilt_accel_limit_mps2 = 1.5;
+  double accel_window_s = 1.0;
   double gravity_mps2 = 9.80665;
   /// The bank runs this far behind the newest IMU sample, so that a GNSS velocity that
   /// arrives up to this late is applied at its own time.
@@ -52,6 +64,11 @@ class YawGsf {
   /// filter propagates only after this.
   void set_tilt(const Eigen::Vector3d& mean_f_B);
   bool tilt_set() const { return tilt_set_; }
+  /// The IMU's biases (gyro [rad/s], accelerometer [m/s^2]), subtracted from every sample
+  /// propagated from now on (samples already propagated keep the old ones).
+  void set_bias(const Eigen::Vector3d& b_g, const Eigen::Vector3d& b_a);
+  /// The horizontal acceleration the GNSS velocities show, |a_h| [m/s^2] (0 before two).
+  double gnss_accel_mps2() const { return accel_h_; }
 
   /// Adds one IMU sample (increasing times); the bank propagates up to max_delay_s behind.
   void add_imu(const ImuSample& s);
@@ -76,7 +93,8 @@ class YawGsf {
     Eigen::Matrix3d P = Eigen::Matrix3d::Zero();  ///< over (v_E, v_N, yaw error)
   };
 
-  void propagate(const ImuSample& s);
+  void propagate(const ImuSample& raw);
+  ImuSample corrected(const ImuSample& s) const;
   Eigen::Vector3d tilt_corrected_rate(const Eigen::Quaterniond& q_WB, const Eigen::Vector2d* v_EN,
                                       const ImuSample& s) const;
   int best_model() const;
@@ -91,6 +109,10 @@ class YawGsf {
   std::array<Model, kModels> models_{};
   std::array<double, kModels> weights_{};
   int updates_ = 0;
+  Eigen::Vector3d b_g_ = Eigen::Vector3d::Zero(), b_a_ = Eigen::Vector3d::Zero();
+  std::deque<std::pair<TimestampNs, Eigen::Vector2d>> recent_v_;  ///< velocities, newest last
+  double accel_h_ = 0.0;  ///< GNSS horizontal acceleration (tilt de-weighting)
+  double speed_ = 0.0;    ///< GNSS horizontal speed of the newest velocity
 };
 
 }  // namespace geoposed::fusion
