@@ -57,7 +57,10 @@ Eigen::Vector3d YawGsf::tilt_corrected_rate(const Eigen::Quaterniond& q_WB,
   const double k_a = config_.tilt_accel_limit_mps2 > 0.0
                          ? 1.0 - std::min(a_long / config_.tilt_accel_limit_mps2, 1.0)
                          : 1.0;
-  const double gain = config_.tilt_gain_per_s * k_a * k_a;
+  // Only a bias-corrected gyro (set_bias) may run alone: an uncorrected one drifts the
+  // tilt by its bias (measured: a walker without a rest period, its bank de-weighted by
+  // the gait's GNSS accelerations, reset a right magnetometer yaw).
+  const double gain = config_.tilt_gain_per_s * (b_g_.isZero() ? 1.0 : k_a * k_a);
   if (!(gain > 0.0)) return w;
   Eigen::Vector3d f_W = config_.gravity_mps2 * Eigen::Vector3d::UnitZ();
   if (v_EN) {

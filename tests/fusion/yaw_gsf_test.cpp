@@ -129,7 +129,7 @@ struct CarRun {
 };
 
 CarRun run_car(double yaw_offset_rad, bool feed_bias, std::uint64_t seed, double latency_s = 0.2,
-               bool biased_imu = true) {
+               bool biased_imu = true, const YawGsfConfig& config = {}) {
   constexpr double kRate = 200.0, kRest = 4.0, kAccel = 2.0, kSpeed = 12.0, kDuration = 25.0;
   const double course = 0.4;  // of the road, counter-clockwise from East
   const Eigen::Vector3d b_g = biased_imu ? Eigen::Vector3d(0.015, -0.012, 0.01) : Eigen::Vector3d::Zero();
@@ -142,7 +142,7 @@ CarRun run_car(double yaw_offset_rad, bool feed_bias, std::uint64_t seed, double
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   const auto speed = [&](double t) { return std::clamp((t - kRest) * kAccel, 0.0, kSpeed); };
-  YawGsf gsf;
+  YawGsf gsf(config);
   if (feed_bias) gsf.set_bias(b_g, b_a);  // what the running filter has learned
   const TimestampNs t0 = 1'000'000'000;
   std::vector<std::pair<TimestampNs, Eigen::Vector2d>> in_flight;
@@ -197,9 +197,12 @@ TEST(YawGsf, ACarPullingAwayWithBiasesAndLatencyAlignsWhereItClaims) {
 }
 
 TEST(YawGsf, BiasesSetAreRemovedFromTheSamples) {
-  // A bank given the IMU's biases behaves as one fed bias-free samples (to rounding).
-  const CarRun with = run_car(1.2, /*feed_bias=*/true, 5);
-  const CarRun clean = run_car(1.2, /*feed_bias=*/false, 5, 0.2, /*biased_imu=*/false);
+  // A bank given the IMU's biases behaves as one fed bias-free samples (to rounding; the
+  // tilt de-weighting, which needs a bias given, off in both).
+  YawGsfConfig c;
+  c.tilt_accel_limit_mps2 = 0.0;
+  const CarRun with = run_car(1.2, /*feed_bias=*/true, 5, 0.2, true, c);
+  const CarRun clean = run_car(1.2, /*feed_bias=*/false, 5, 0.2, /*biased_imu=*/false, c);
   ASSERT_EQ(with.yaw_error.size(), clean.yaw_error.size());
   EXPECT_NEAR(with.final_error, clean.final_error, 1e-6);
   EXPECT_NEAR(with.final_sigma, clean.final_sigma, 1e-6);
