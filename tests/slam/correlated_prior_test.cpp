@@ -115,7 +115,8 @@ double map_yaw_after_ba(double yaw_factor) {
         .covariance = deweighted_prior_covariance(cov, kf.T_W_C.q, {.yaw = yaw_factor})});
     problem.gnss_anchors.push_back(BaGnssAnchor{.keyframe_id = kf.id,
                                                 .p_W_antenna = truth.keyframes[k].T_W_C.p,
-                                                .cov_W = 0.01 * Eigen::Matrix3d::Identity()});
+                                                .cov_W = 0.01 * Eigen::Matrix3d::Identity(),
+                                                .bias_id = std::nullopt});
   }
   BaOptions options;
   options.max_iterations = 100;

@@ -14,6 +14,7 @@ add_library(geoposed_bench
   src/pairs.cpp
   src/markdown.cpp
   src/plots.cpp
+  src/child_process.cpp
   src/colmap_model.cpp
 )
 add_library(geoposed::bench ALIAS geoposed_bench)

@@ -195,8 +195,9 @@ TEST(BenchCli, BatchRunsSimulateAndReplayAndAggregates) {
   const std::string md = read_file(dir / "batch.md");
   EXPECT_NE(md.find("| walk | - | 4/4 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| overconfident | - | 3 | yes |"), std::string::npos) << md;
-  if (testing::matplotlib_missing().empty())
+  if (testing::matplotlib_missing().empty()) {
     EXPECT_TRUE(testing::is_valid_png(dir / "plots/seeds.png")) << r.err;
+  }
   EXPECT_EQ(j["schema"], "geoposed-bench-batch");
   ASSERT_EQ(j["runs"].size(), 8u);
   for (const json& run : j["runs"]) EXPECT_TRUE(run["ok"].get<bool>()) << run["error"];

@@ -1,9 +1,5 @@
 #include "geoposed/bench/batch.hpp"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-
 #include <fmt/format.h>
 #include <cerrno>
 #include <charconv>
@@ -17,8 +13,7 @@
 
 #include "geoposed/core/error.hpp"
 #include "geoposed/fusion/chi_square.hpp"
-
-extern char** environ;
+#include "child_process.hpp"
 
 namespace geoposed::bench {
 namespace {
@@ -32,29 +27,6 @@ std::uint64_t parse_u64(const std::string& s, const std::string& whole) {
   if (s.empty() || ec != std::errc() || ptr != s.data() + s.size())
     throw std::invalid_argument("seeds '" + whole + "': '" + s + "' is not a non-negative integer");
   return v;
-}
-
-/// Runs argv with stdout and stderr appended to `log`; returns the exit status, or
-/// 128 + signal. Throws std::runtime_error when it cannot be started.
-int run_child(const std::vector<std::string>& argv, const fs::path& log) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  std::vector<char*> args;
-  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0)
-    throw std::runtime_error(fmt::format("cannot run {}: {}", argv[0], std::strerror(rc)));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error("waitpid failed");
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 std::string join(const std::vector<std::string>& v) {
@@ -397,7 +369,7 @@ BatchReport run_batch(const BatchOptions& options) {
           bool ok = true;
           for (const auto* argv : {&sim, &rep}) {
             step(argv == &sim ? "simulate" : "replay");
-            const int rc = run_child(*argv, log);
+            const int rc = run_child(*argv, log, ChildLog::kAppend);
             if (rc != 0) {
               rec.error = fmt::format("'{}' exited with status {} (output in {})", join(*argv), rc,
                                       log.string());

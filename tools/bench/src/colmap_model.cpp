@@ -15,6 +15,7 @@
 #include <string_view>
 
 #include "geoposed/core/error.hpp"
+#include "text_fields.hpp"
 
 namespace geoposed::bench {
 namespace {
@@ -39,17 +40,6 @@ std::string known_models() {
   return s;
 }
 
-std::vector<std::string_view> fields_of(std::string_view row) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < row.size()) {
-    while (i < row.size() && (row[i] == ' ' || row[i] == '\t' || row[i] == '\r')) ++i;
-    const std::size_t start = i;
-    while (i < row.size() && row[i] != ' ' && row[i] != '\t' && row[i] != '\r') ++i;
-    if (i > start) out.push_back(row.substr(start, i - start));
-  }
-  return out;
-}
 
 template <typename T>
 bool parse(std::string_view s, T& out) {

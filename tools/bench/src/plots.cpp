@@ -1,8 +1,5 @@
 #include "geoposed/bench/plots.hpp"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -19,9 +16,8 @@
 #include "geoposed/core/error.hpp"
 #include "geoposed/core/session.hpp"
 #include "geoposed/core/session_reader.hpp"
+#include "child_process.hpp"
 #include "plot_script.hpp"
-
-extern char** environ;
 
 namespace geoposed::bench {
 namespace {
@@ -205,25 +201,13 @@ PlotOutcome render_plots(const fs::path& dir, const fs::path& python) {
   }
   const std::vector<std::string> argv = {python.string(), (dir / "plot_bench.py").string(),
                                          dir.string()};
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  std::vector<char*> args;
-  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    out.message = fmt::format("no plots: cannot run {}: {}", python.string(), std::strerror(rc));
+  int code = 0;
+  try {
+    code = run_child(argv, log, ChildLog::kTruncate);
+  } catch (const std::runtime_error& e) {
+    out.message = fmt::format("no plots: {}", e.what());
     return out;
   }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) break;
-  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   std::ifstream in(log);
   std::stringstream ss;
   ss << in.rdbuf();

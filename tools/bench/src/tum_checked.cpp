@@ -8,21 +8,10 @@
 
 #include "geoposed/core/error.hpp"
 #include "geoposed/core/time.hpp"
+#include "text_fields.hpp"
 
 namespace geoposed::bench {
 namespace {
-
-std::vector<std::string_view> fields_of(std::string_view row) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < row.size()) {
-    while (i < row.size() && (row[i] == ' ' || row[i] == '\t' || row[i] == '\r')) ++i;
-    const std::size_t start = i;
-    while (i < row.size() && row[i] != ' ' && row[i] != '\t' && row[i] != '\r') ++i;
-    if (i > start) out.push_back(row.substr(start, i - start));
-  }
-  return out;
-}
 
 const char* const kColumns[8] = {"timestamp", "tx", "ty", "tz", "qx", "qy", "qz", "qw"};
 
