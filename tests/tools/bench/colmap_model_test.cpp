@@ -160,6 +160,13 @@ TEST(ColmapModel, ErrorsNameFileAndLine) {
   write_file(m / "images.txt", "1 1 0 0 0 0 0 0 1 5.png\n\n2 1 0 0 0 1 0 0 1 x/5.png\n\n");
   e = error_of(m);
   EXPECT_NE(e.find(images + ":3: this image has the timestamp of line 1"), std::string::npos) << e;
+  // Found by fuzz.reference: q_CW near the double range is a rotation (it overflowed to a
+  // zero quaternion); a camera centre that overflows is an error, not an infinite pose.
+  write_file(m / "images.txt", "1 1e200 0 0 1e200 0 0 0 1 5.png\n\n");
+  EXPECT_NEAR(read_colmap_model(m).poses[0].pose.q.norm(), 1.0, 1e-12);
+  write_file(m / "images.txt", "1 0.9238795 0 0 0.3826834 1.7e308 -1.7e308 0 1 5.png\n\n");
+  e = error_of(m);
+  EXPECT_NE(e.find(images + ":1: the camera centre is not finite"), std::string::npos) << e;
   write_file(m / "images.txt", "# nothing registered\n");
   EXPECT_NE(error_of(m).find("no registered images"), std::string::npos);
   std::filesystem::remove(m / "images.txt");

@@ -217,6 +217,13 @@ TEST(TumChecked, ReadsAndRejectsWithFileAndLine) {
   EXPECT_EQ(t.lines, (std::vector<std::size_t>{3, 4}));
   EXPECT_NEAR(t.poses[0].pose.q.w(), 1.0, 1e-15);  // normalised
 
+  // Found by fuzz.reference: components near the double range overflowed the norm to
+  // infinity and "normalised" to a zero quaternion; they are a rotation like any other.
+  write_file(dir / "huge.tum", "0 0 0 0 0 0 1e200 1e200\n");
+  const TumTrajectory huge = read_tum_checked(dir / "huge.tum");
+  EXPECT_NEAR(huge.poses[0].pose.q.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(huge.poses[0].pose.q.z(), std::sqrt(0.5), 1e-12);
+
   const std::string p = (dir / "x.tum").string();
   auto case_of = [&](const std::string& text) {
     write_file(dir / "x.tum", text);

@@ -16,6 +16,7 @@
 
 #include "geoposed/core/error.hpp"
 #include "text_fields.hpp"
+#include "unit_quaternion.hpp"
 
 namespace geoposed::bench {
 namespace {
@@ -162,8 +163,8 @@ bool timestamp_of(const std::string& name, TimestampNs& t) {
   return !stem.empty() && parse(std::string_view(stem), t);
 }
 
-Pose camera_pose(const double q[4], const double t[3]) {
-  const Eigen::Quaterniond q_CW = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
+/// The camera pose of COLMAP's (q_CW, t_CW); q_CW must not be a zero quaternion.
+Pose camera_pose(const Eigen::Quaterniond& q_CW, const double t[3]) {
   Pose T_W_C;
   T_W_C.q = q_CW.conjugate();
   T_W_C.p = -(T_W_C.q * Eigen::Vector3d(t[0], t[1], t[2]));
@@ -202,8 +203,8 @@ std::vector<Image> read_images_txt(const fs::path& file, const Cameras& cams,
     if (!cams.count(camera_id))
       throw InputError(file, no,
                        fmt::format("CAMERA_ID {} is not in {}", camera_id, cam_file.string()));
-    if (std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]) < 1e-6)
-      throw InputError(file, no, "zero quaternion");
+    const auto q_CW = unit_quaternion(v[0], v[1], v[2], v[3]);
+    if (!q_CW) throw InputError(file, no, "zero quaternion");
     Image im;
     const std::string name(f[9]);
     if (!timestamp_of(name, im.t_ns))
@@ -211,7 +212,8 @@ std::vector<Image> read_images_txt(const fs::path& file, const Cameras& cams,
                        "NAME '" + name +
                            "' does not carry a timestamp: expected <timestamp_ns>.png as in a "
                            "session's cam0/data");
-    im.T_W_C = camera_pose(v, v + 4);
+    im.T_W_C = camera_pose(*q_CW, v + 4);
+    if (!im.T_W_C.p.allFinite()) throw InputError(file, no, "the camera centre is not finite");
     im.where = no;
     out.push_back(im);
     points_line_next = true;
@@ -240,13 +242,14 @@ std::vector<Image> read_images_bin(const fs::path& file, const Cameras& cams,
     r.skip(points * 24, rec);
     if (!cams.count(camera_id))
       r.fail(fmt::format("{}: CAMERA_ID {} is not in {}", rec, camera_id, cam_file.string()));
-    if (std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]) < 1e-6)
-      r.fail(rec + ": zero quaternion");
+    const auto q_CW = unit_quaternion(v[0], v[1], v[2], v[3]);
+    if (!q_CW) r.fail(rec + ": zero quaternion");
     Image im;
     if (!timestamp_of(name, im.t_ns))
       r.fail(rec + ": NAME '" + name +
              "' does not carry a timestamp: expected <timestamp_ns>.png as in a session's cam0/data");
-    im.T_W_C = camera_pose(v, v + 4);
+    im.T_W_C = camera_pose(*q_CW, v + 4);
+    if (!im.T_W_C.p.allFinite()) r.fail(rec + ": the camera centre is not finite");
     im.where = static_cast<std::size_t>(k + 1);
     out.push_back(im);
   }

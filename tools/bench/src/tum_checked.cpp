@@ -9,6 +9,7 @@
 #include "geoposed/core/error.hpp"
 #include "geoposed/core/time.hpp"
 #include "text_fields.hpp"
+#include "unit_quaternion.hpp"
 
 namespace geoposed::bench {
 namespace {
@@ -56,10 +57,10 @@ TumTrajectory read_tum_checked(const std::filesystem::path& file) {
                            (s.t_ns == out.poses.back().t_ns ? " repeats" : " goes back before") +
                            " the timestamp of line " + std::to_string(out.lines.back()) +
                            " (rows must be in strictly increasing time)");
-    const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
-    if (q.norm() < 1e-6) throw InputError(file, line_no, "zero quaternion");
+    const auto q = unit_quaternion(v[7], v[4], v[5], v[6]);
+    if (!q) throw InputError(file, line_no, "zero quaternion");
     s.pose.p = {v[1], v[2], v[3]};
-    s.pose.q = q.normalized();
+    s.pose.q = *q;
     out.poses.push_back(s);
     out.lines.push_back(line_no);
   }

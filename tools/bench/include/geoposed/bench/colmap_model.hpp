@@ -20,8 +20,9 @@ namespace geoposed::bench {
 /// zero quaternion, an image whose CAMERA_ID is not in the cameras file, a camera model
 /// COLMAP 3.7 does not have (or a wrong number of its parameters), an image NAME whose
 /// stem is not an integer timestamp in nanoseconds, two images with one timestamp, a
-/// truncated binary file, no image at all. The result is sorted by time; `file` is the
-/// images file, `lines` the line of each image (the record number for .bin).
+/// truncated binary file, no image at all, a camera centre that overflows (not finite).
+/// The result is sorted by time; `file` is the images file, `lines` the line of each
+/// image (the record number for .bin).
 TumTrajectory read_colmap_model(const std::filesystem::path& dir);
 
 }  // namespace geoposed::bench
