@@ -110,6 +110,8 @@ if(GEOPOSED_HELP2MAN)
     "decode NMEA 0183 into gpsd TPV JSON lines")
   geoposed_man_page(geoposed-magnetic geoposed "magnetic --help"
     "the World Magnetic Model at a point: declination, inclination, intensity")
+  geoposed_man_page(geoposed-calibrate-camera geoposed "calibrate camera --help"
+    "camera intrinsics from checkerboard images, written as a Kalibr camchain.yaml")
   get_property(geoposed_man_pages GLOBAL PROPERTY geoposed_man_pages)
   install(FILES ${geoposed_man_pages} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
   list(APPEND geoposed_package_files ${geoposed_man_pages})

@@ -13,6 +13,7 @@ add_library(geoposed_core
   src/error.cpp
   src/geodesy.cpp
   src/calibration.cpp
+  src/camchain.cpp
   src/session.cpp
   src/yaml.cpp
   src/session_reader.cpp

@@ -41,3 +41,12 @@ target_link_libraries(geoposed_slam
 if(GEOPOSED_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# geoposed::calib: camera intrinsics from checkerboard views (`geoposed calibrate camera`;
+# docs/slam.md, "Camera calibration"). Apart from geoposed::slam: the command needs no SLAM.
+add_library(geoposed_calib STATIC src/checkerboard_calibrator.cpp)
+add_library(geoposed::calib ALIAS geoposed_calib)
+target_include_directories(geoposed_calib PUBLIC include)
+target_link_libraries(geoposed_calib
+  PUBLIC geoposed::core geoposed::options opencv_core
+  PRIVATE opencv_imgproc opencv_calib3d Eigen3::Eigen fmt::fmt)

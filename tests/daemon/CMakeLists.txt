@@ -9,6 +9,12 @@ target_compile_definitions(pipeline_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 add_subdirectory(service)
 
+# `geoposed calibrate camera` on OpenCV's sample views (opencv-doc), its camchain read back.
+geoposed_test(calibrate_cli_tests SOURCES calibrate_cli_test.cpp
+  LIBS geoposed::app geoposed::core nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+target_compile_definitions(calibrate_cli_tests PRIVATE
+  GEOPOSED_OPENCV_SAMPLES_DIR="/usr/share/doc/opencv-doc/examples/data")
+
 # The progress-line helper of the commands (daemon/src/cli), on an injected clock.
 geoposed_test(progress_tests SOURCES progress_test.cpp LIBS geoposed_cli)
 

@@ -22,5 +22,7 @@ void register_replay(CLI::App& app, int& exit_code);
 void register_run(CLI::App& app, int& exit_code);
 /// `geoposed magnetic LAT LON [HEIGHT] [--date YYYY-MM-DD] [--json]`
 void register_magnetic(CLI::App& app, int& exit_code);
+/// `geoposed calibrate camera IMAGES... --board COLSxROWS --square M [--model M] --out FILE`
+void register_calibrate(CLI::App& app, int& exit_code);
 
 }  // namespace geoposed::commands
