@@ -112,6 +112,8 @@ if(GEOPOSED_HELP2MAN)
     "the World Magnetic Model at a point: declination, inclination, intensity")
   geoposed_man_page(geoposed-calibrate-camera geoposed "calibrate camera --help"
     "camera intrinsics from checkerboard images, written as a Kalibr camchain.yaml")
+  geoposed_man_page(geoposed-export-colmap geoposed "export colmap --help"
+    "a session as COLMAP inputs: images, cameras.txt, GNSS priors, run script")
   get_property(geoposed_man_pages GLOBAL PROPERTY geoposed_man_pages)
   install(FILES ${geoposed_man_pages} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
   list(APPEND geoposed_package_files ${geoposed_man_pages})

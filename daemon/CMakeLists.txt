@@ -22,13 +22,14 @@ add_library(geoposed_commands STATIC
   src/commands/run.cpp
   src/commands/magnetic.cpp
   src/commands/calibrate.cpp
+  src/commands/export.cpp
 )
 target_include_directories(geoposed_commands PUBLIC src)
 target_link_libraries(geoposed_commands
   PUBLIC geoposed::core geoposed::bench geoposed::simulate geoposed_cli CLI11::CLI11
          nlohmann_json::nlohmann_json
   PRIVATE geoposed::app geoposed::nmea geoposed::drivers geoposed::pipeline geoposed::service
-          geoposed::calib opencv_imgcodecs spdlog::spdlog fmt::fmt yaml-cpp)
+          geoposed::calib geoposed::export opencv_imgcodecs spdlog::spdlog fmt::fmt yaml-cpp)
 target_compile_definitions(geoposed_commands PUBLIC GEOPOSED_VERSION="${PROJECT_VERSION}")
 
 add_executable(geoposed src/main.cpp)

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   geoposed::commands::register_run(app, exit_code);
   geoposed::commands::register_magnetic(app, exit_code);
   geoposed::commands::register_calibrate(app, exit_code);
+  geoposed::commands::register_export(app, exit_code);
   if (const auto status = geoposed::cli::parse(app, argc, argv, std::cout, std::cerr))
     return *status;
   return exit_code;

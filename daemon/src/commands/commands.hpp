@@ -24,5 +24,7 @@ void register_run(CLI::App& app, int& exit_code);
 void register_magnetic(CLI::App& app, int& exit_code);
 /// `geoposed calibrate camera IMAGES... --board COLSxROWS --square M [--model M] --out FILE`
 void register_calibrate(CLI::App& app, int& exit_code);
+/// `geoposed export colmap SESSION DIR`
+void register_export(CLI::App& app, int& exit_code);
 
 }  // namespace geoposed::commands
