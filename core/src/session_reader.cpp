@@ -80,6 +80,14 @@ class SessionReader::StreamCursor {
       ++line_no_;
       const std::string_view row = text::trim(line);
       if (row.empty() || row.front() == '#') continue;
+      // The last line without its newline: cut off while being written (a killed
+      // recorder); even when it parses, a number in it may be cut short.
+      if (in_.eof()) {
+        skip(SkippedRow{path_, line_no_, "truncated row",
+                        "the file ends within this line (no newline): '" +
+                            std::string(row.substr(0, 40)) + "'"});
+        continue;
+      }
       std::string reason, detail;
       std::optional<Sample> s = parse(row, reason, detail);
       if (!s) {

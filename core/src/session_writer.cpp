@@ -3,6 +3,10 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <cerrno>
+#include <cstring>
+#include <optional>
+
 #include "geoposed/core/error.hpp"
 
 namespace geoposed {
@@ -80,13 +84,54 @@ std::string session_yaml(const SessionMetadata& m) {
   return y;
 }
 
+namespace {
+std::string reason(int err) {
+  return err != 0 ? std::string(": ") + std::strerror(err) : std::string();
+}
+}  // namespace
+
+void write_file_atomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(tmp, "cannot create" + reason(errno));
+    errno = 0;
+    out << text;
+    out.flush();
+    if (!out) throw InputError(tmp, "write failed" + reason(errno));
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw InputError(path, "cannot rename " + tmp.filename().string() + " into place: " +
+                                     ec.message());
+}
+
 SessionWriter::SessionWriter(const fs::path& dir, const SessionMetadata& metadata) : dir_(dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir, "cannot create directory: " + ec.message());
-  std::ofstream yaml(dir / "session.yaml", std::ios::binary);
-  yaml << session_yaml(metadata);
-  if (!yaml) throw InputError(dir / "session.yaml", "cannot write");
+  write_file_atomically(dir / "session.yaml", session_yaml(metadata));
+}
+
+void SessionWriter::rewrite_metadata(const SessionMetadata& metadata) {
+  write_file_atomically(dir_ / "session.yaml", session_yaml(metadata));
+}
+
+void SessionWriter::check(StreamId id, int errno_at) {
+  const auto& file = files_[static_cast<int>(id)];
+  if (file && !*file)
+    throw InputError(dir_ / folder_name(id) / data_file_name(id), "write failed" + reason(errno_at));
+}
+
+void SessionWriter::flush() {
+  if (closed_) throw InputError(dir_, "session writer already closed");
+  for (StreamId id : kAllStreams) {
+    auto& file = files_[static_cast<int>(id)];
+    if (!file) continue;
+    errno = 0;
+    file->flush();
+    check(id, errno);
+  }
 }
 
 SessionWriter::~SessionWriter() {
@@ -100,14 +145,36 @@ std::ofstream& SessionWriter::stream(StreamId id) {
   if (closed_) throw InputError(dir_, "session writer already closed");
   auto& file = files_[static_cast<int>(id)];
   if (!file) {
+    // The folder appears with its data file in it (made as .<name>.tmp, renamed): a
+    // reader, or a writer killed at any moment, never sees a stream folder without it.
     const fs::path folder = dir_ / folder_name(id);
-    fs::create_directories(folder);
-    if (id == StreamId::kCam0) fs::create_directories(folder / "data");
     const fs::path path = folder / data_file_name(id);
-    file = std::make_unique<std::ofstream>(path, std::ios::binary);
-    if (!*file) throw InputError(path, "cannot write");
+    std::error_code ec;
+    if (fs::is_directory(folder, ec)) {
+      errno = 0;
+      file = std::make_unique<std::ofstream>(path, std::ios::binary);
+      if (!*file) throw InputError(path, "cannot write" + reason(errno));
+    } else {
+      const fs::path tmp = dir_ / ("." + std::string(folder_name(id)) + ".tmp");
+      fs::remove_all(tmp, ec);
+      fs::create_directories(tmp, ec);
+      if (!ec && id == StreamId::kCam0) fs::create_directories(tmp / "data", ec);
+      if (ec) throw InputError(tmp, "cannot create directory: " + ec.message());
+      errno = 0;
+      file = std::make_unique<std::ofstream>(tmp / data_file_name(id), std::ios::binary);
+      if (!*file) throw InputError(tmp / data_file_name(id), "cannot write" + reason(errno));
+      fs::rename(tmp, folder, ec);
+      if (ec) throw InputError(folder, "cannot rename " + tmp.filename().string() +
+                                           " into place: " + ec.message());
+    }
+    if (id == StreamId::kCam0) {
+      fs::create_directories(folder / "data", ec);
+      if (ec) throw InputError(folder / "data", "cannot create directory: " + ec.message());
+    }
     if (const char* h = header(id)) *file << h << '\n';
   }
+  // A buffer the stream could not hand to the kernel (disk full) fails the stream.
+  if (!*file) check(id, errno);
   return *file;
 }
 
@@ -153,14 +220,20 @@ void SessionWriter::write(const GroundTruthState& s) {
 void SessionWriter::close() {
   if (closed_) return;
   closed_ = true;
+  // Every file is closed; the first that failed is reported.
+  std::optional<InputError> first;
   for (StreamId id : kAllStreams) {
     auto& file = files_[static_cast<int>(id)];
     if (!file) continue;
+    errno = 0;
     file->flush();
     const bool ok = static_cast<bool>(*file);
+    const int err = errno;
     file.reset();
-    if (!ok) throw InputError(dir_ / folder_name(id) / data_file_name(id), "write failed");
+    if (!ok && !first)
+      first.emplace(dir_ / folder_name(id) / data_file_name(id), "write failed" + reason(err));
   }
+  if (first) throw *first;
 }
 
 }  // namespace geoposed

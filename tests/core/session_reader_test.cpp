@@ -96,6 +96,32 @@ const char* kImuBlock =
     "  gyroscope_random_walk: 2.0e-5\n  accelerometer_noise_density: 2.0e-3\n"
     "  accelerometer_random_walk: 3.0e-4\n";
 
+// A recorder killed mid-row leaves a last line without its newline, which may still parse
+// (a number cut short): it is skipped as "truncated row", named with its line, and the
+// rows before it are read.
+TEST(SessionReader, TruncatedLastRowIsSkippedAndNamed) {
+  TempDir dir;
+  write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+  write_file(dir / "imu0/data.csv",
+             "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+             "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n"
+             "1000,0,0,0,0,0,9.81\n2000,0,0,0,0,0,9.81\n3000,0,0,0,0,0,9.8");
+  write_file(dir / "gnss0/nmea.txt", "1000 $GPGGA,1*00\n2000 $GPGG");
+  write_file(dir / "session.yaml",
+             minimal_yaml(std::string(kImuBlock) + "gnss0:\n  p_imu_antenna: [0, 0, 0]\n"));
+  SessionReader reader(open_session(dir.path()));
+  while (reader.next()) {
+  }
+  EXPECT_EQ(reader.stats(StreamId::kImu0).samples, 2u);
+  EXPECT_EQ(reader.stats(StreamId::kImu0).skipped_by_reason.at("truncated row"), 1u);
+  EXPECT_EQ(reader.stats(StreamId::kGnss0).samples, 1u);
+  EXPECT_EQ(reader.stats(StreamId::kGnss0).skipped_by_reason.at("truncated row"), 1u);
+  bool named = false;
+  for (const SkippedRow& r : reader.skipped_rows())
+    named |= r.file == dir / "imu0/data.csv" && r.line == 4 && r.reason == "truncated row";
+  EXPECT_TRUE(named);
+}
+
 TEST(SessionReader, MissingCalibrationKeyIsAnErrorThatNamesIt) {
   TempDir dir;
   write_file(dir / "imu0/data.csv", "#timestamp [ns],a,b,c,d,e,f\n1,0,0,0,0,0,9.81\n");
