@@ -8,6 +8,7 @@ add_library(geoposed_app STATIC
   src/periodic_status.cpp
   src/calibration_store.cpp
   src/calibration_keeper.cpp
+  src/live_drivers.cpp
   src/live_service.cpp
 )
 add_library(geoposed::app ALIAS geoposed_app)

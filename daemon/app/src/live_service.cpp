@@ -10,16 +10,13 @@
 
 #include "geoposed/app/calibration_keeper.hpp"
 #include "geoposed/app/configuration.hpp"
+#include "geoposed/app/live_drivers.hpp"
 #include "geoposed/app/publishing_sink.hpp"
 #include "geoposed/app/reload.hpp"
 #include "geoposed/app/signals.hpp"
 #include "geoposed/app/status_reporter.hpp"
 #include "geoposed/core/error.hpp"
 #include "geoposed/core/magnetic_model.hpp"
-#include "geoposed/drivers/gnss_driver.hpp"
-#include "geoposed/drivers/gpiod_pps_source.hpp"
-#include "geoposed/drivers/iio_imu_driver.hpp"
-#include "geoposed/drivers/v4l2/camera_driver.hpp"
 #include "geoposed/pipeline/live.hpp"
 #include "geoposed/service/logging.hpp"
 #include "geoposed/service/notifier.hpp"
@@ -46,11 +43,6 @@ std::string mag_device(const pipeline::DevicesConfig& dev) {
 /// The earliest date a live receiver can mean (see start_pipeline).
 constexpr drivers::nmea::UtcDate kWeekRolloverFloor{2020, 1, 1};
 
-/// How long the drivers wait at most between attempts to reopen a lost device: a device
-/// replugged after a long outage is open again within this (issue 16: GNSS fixes within
-/// 2 s of a replug). A failed open of a missing path costs microseconds.
-constexpr DurationNs kMaxReopenBackoffNs = 500'000'000;
-
 service::PublisherLimits limits_of(const service::PublisherConfig& p) {
   return {p.gpsd_rate_hz, p.client_queue_frames, p.status_period_s};
 }
@@ -64,13 +56,7 @@ struct LiveService::Impl {
   service::Notifier notifier;
   std::unique_ptr<PublishingSink> publishing;
   std::unique_ptr<pipeline::LivePipeline> live;
-  std::unique_ptr<drivers::GnssDriver> gnss;
-  struct Iio {
-    std::string label;
-    std::unique_ptr<drivers::IioImuDriver> driver;
-  };
-  std::vector<Iio> iio;
-  std::unique_ptr<drivers::V4l2CameraDriver> camera;
+  std::unique_ptr<LiveDrivers> drivers;
   std::optional<CalibrationKeeper> keeper;
   std::optional<StatusReporter> reporter;
   std::string last_state;
@@ -119,96 +105,6 @@ struct LiveService::Impl {
     live->start();
   }
 
-  void make_gnss(const pipeline::DevicesConfig& dev) {
-    drivers::GnssDriverConfig gc;
-    gc.serial.path = dev.gnss0->device;
-    gc.serial.baud = dev.gnss0->baud;
-    gc.serial.rtscts = dev.gnss0->rtscts;
-    gc.max_backoff_ns = kMaxReopenBackoffNs;
-    std::unique_ptr<drivers::PpsSource> pps;
-    if (dev.pps0) {
-      auto gpio = std::make_unique<drivers::GpiodPpsSource>(
-          drivers::GpiodPpsConfig{dev.pps0->chip, dev.pps0->line, dev.pps0->active_low});
-      if (!gpio->open()) throw std::runtime_error("devices.pps0: " + gpio->last_error());
-      pps = std::move(gpio);
-    }
-    drivers::GnssDriverCallbacks cb;
-    cb.on_sentence = [this](const NmeaSentence& s) { live->offer(s); };
-    cb.on_pps = [this](const PpsEdge& e) { live->offer(e); };
-    gnss = std::make_unique<drivers::GnssDriver>(gc, cb, std::move(pps));
-  }
-
-  void make_iio(const pipeline::IioDeviceConfig& c, const std::string& label) {
-    drivers::IioDriverConfig ic;
-    ic.label = label;
-    ic.sampling_frequency_hz = c.sampling_frequency_hz;
-    ic.buffer_length = c.buffer_length;
-    ic.max_backoff_ns = kMaxReopenBackoffNs;
-    if (!c.sysfs.empty()) {
-      ic.paths = {c.sysfs, c.dev};
-    } else {
-      const auto found = drivers::find_iio_device(c.device, c.name);
-      if (!found)
-        throw InputError(options.config, "devices." + label + ": no IIO device named '" +
-                                             c.name + "' in /sys/bus/iio/devices");
-      ic.paths = *found;
-      if (!c.dev.empty()) ic.paths.dev = c.dev;
-    }
-    drivers::IioDriverCallbacks cb;
-    if (label == "imu0") cb.on_imu = [this](const ImuSample& s) { live->offer(s); };
-    cb.on_mag = [this](const MagSample& s) { live->offer(s); };
-    iio.push_back({label, std::make_unique<drivers::IioImuDriver>(ic, cb)});
-  }
-
-  /// cam0: frames go to the fusion stage (the filter's camera pose at each exposure is
-  /// published); the images are neither decoded nor kept (SLAM runs in replay only, so far).
-  void make_camera(const pipeline::CameraDeviceConfig& c) {
-    drivers::V4l2CameraConfig vc;
-    vc.label = "cam0";
-    vc.stream.path = c.device;
-    if (!c.format.empty()) vc.stream.format = drivers::parse_pixel_format(c.format);
-    vc.stream.width = c.width;
-    vc.stream.height = c.height;
-    vc.stream.rate_hz = c.rate_hz;
-    vc.stream.buffers = c.buffers;
-    if (c.exposure_ms) vc.stream.exposure_s = *c.exposure_ms * 1e-3;
-    vc.stream.decode = false;  // nothing consumes the image live yet
-    camera = std::make_unique<drivers::V4l2CameraDriver>(
-        vc, [this](const drivers::CameraFrameOut& f) {
-          live->offer(CameraFrame{f.capture.t_ns, f.index, {}});
-        });
-  }
-
-  /// The status sensors: the configured devices, with their drivers' error counters.
-  std::vector<StatusReporter::Sensor> sensors(const pipeline::DevicesConfig& dev) const {
-    std::vector<StatusReporter::Sensor> v;
-    if (gnss) {
-      const drivers::GnssDriver* g = gnss.get();
-      v.push_back({"gnss0", pipeline::kNmeaSample, [g](const pipeline::PipelineStatus&) {
-                     return g->parser_stats().rejected() + g->hangups();
-                   }});
-      if (dev.pps0) v.push_back({"pps0", pipeline::kPpsSample, {}});
-    }
-    for (const Iio& d : iio) {
-      const drivers::IioImuDriver* driver = d.driver.get();
-      v.push_back({d.label, d.label == "imu0" ? pipeline::kImuSample : pipeline::kMagSample,
-                   [driver](const pipeline::PipelineStatus&) {
-                     const drivers::IioDriverStats is = driver->stats();
-                     return is.bad_records + is.disconnects;
-                   }});
-    }
-    if (camera) {
-      const drivers::V4l2CameraDriver* cam = camera.get();
-      v.push_back({"cam0", pipeline::kCameraSample,
-                   [cam](const pipeline::PipelineStatus&) {
-                     const drivers::V4l2CameraStats cs = cam->stats();
-                     return cs.disconnects + cs.stream.bad_frames + cs.stream.bad_timestamps;
-                   },
-                   [cam](const pipeline::PipelineStatus&) { return cam->stats().stream.dropped; }});
-    }
-    return v;
-  }
-
   void start() {
     config.emplace(options.config, load_configuration(options.config), !options.socket.empty(),
                    !options.gpsd.empty());
@@ -232,16 +128,14 @@ struct LiveService::Impl {
     keeper.emplace(ko);
     start_publisher();
     start_pipeline();
-    if (dev.gnss0) make_gnss(dev);
-    if (dev.imu0) make_iio(*dev.imu0, "imu0");
-    if (dev.mag0) make_iio(*dev.mag0, "mag0");
-    if (dev.cam0) make_camera(*dev.cam0);
+    // cam0: frames go to the fusion stage (the filter's camera pose at each exposure is
+    // published); the images are neither decoded nor kept (SLAM runs in replay only, so far).
+    drivers = std::make_unique<LiveDrivers>(
+        dev, options.config, LiveDriverCallbacks{[this](Sample s) { live->offer(std::move(s)); }, {}});
     if (dev.cam0 && !cal.cam0)
       spdlog::warn("no calibration.cam0: camera poses assume the camera at the IMU (T_cam_imu = I)");
-    reporter.emplace(sensors(dev), Clock::now(), &*keeper);
-    if (gnss) gnss->start();
-    for (Iio& d : iio) d.driver->start();
-    if (camera) camera->start();
+    reporter.emplace(drivers->sensors(), Clock::now(), &*keeper);
+    drivers->start();
     notifier.ready();
     spdlog::info("running: {}{}{}{}", dev.gnss0 ? "gnss0 " : "", dev.imu0 ? "imu0 " : "",
                  dev.mag0 ? "mag0 " : "", dev.cam0 ? "cam0" : "");
@@ -285,9 +179,7 @@ struct LiveService::Impl {
     if (stopped) return;
     stopped = true;
     notifier.stopping();
-    if (gnss) gnss->stop();
-    for (Iio& d : iio) d.driver->stop();
-    if (camera) camera->stop();
+    if (drivers) drivers->stop();
     if (live) live->stop();
     if (live && keeper) keeper->flush(live->stats().mag_calibration, unix_now_ns());
     if (publisher) publisher->stop();
