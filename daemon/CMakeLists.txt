@@ -1,4 +1,5 @@
 add_subdirectory(pipeline)
+add_subdirectory(recorder)
 
 # The executables: `geoposed` (service and tools, one subcommand each) and `geoposectl`.
 #

@@ -9,6 +9,10 @@ target_compile_definitions(pipeline_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 add_subdirectory(service)
 
+# daemon/recorder: SessionRecorder's flush cadence, image order, origin and write errors.
+geoposed_test(recorder_tests SOURCES session_recorder_test.cpp
+  LIBS geoposed::recorder geoposed::images opencv_core)
+
 # The progress-line helper of the commands (daemon/src/cli), on an injected clock.
 geoposed_test(progress_tests SOURCES progress_test.cpp LIBS geoposed_cli)
 
