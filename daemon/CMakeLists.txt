@@ -21,6 +21,7 @@ add_library(geoposed_commands STATIC
   src/commands/replay.cpp
   src/commands/replay_progress.cpp
   src/commands/run.cpp
+  src/commands/record.cpp
   src/commands/magnetic.cpp
 )
 target_include_directories(geoposed_commands PUBLIC src)

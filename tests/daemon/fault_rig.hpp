@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdio>
 #include <functional>
 #include <mutex>
@@ -123,6 +124,19 @@ class FaultRig {
   }
   std::uint64_t imu_records_written() const { return imu_written_; }
 
+  /// What reached a device (written whole), by kind (0 imu, 1 mag, 2 nmea): the stamp
+  /// of each IMU/magnetometer record, the CLOCK_MONOTONIC write time of each NMEA line.
+  std::vector<std::int64_t> fed(int kind) const {
+    std::lock_guard<std::mutex> lock(fed_mutex_);
+    return fed_[kind];
+  }
+  /// Waits up to timeout_ms for the player to reach the end of the session.
+  bool wait_finished(int timeout_ms) {
+    std::unique_lock<std::mutex> lock(fed_mutex_);
+    return finished_cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
+                                 [&] { return finished_; });
+  }
+
   /// Starts / stops the player thread.
   void start() {
     player_ = std::thread([this] { play(); });
@@ -165,11 +179,17 @@ class FaultRig {
     if (fd >= 0) ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
     return fd;
   }
-  static void write_or_close(int& fd, const std::vector<std::uint8_t>& r) {
+  static bool write_or_close(int& fd, const std::vector<std::uint8_t>& r) {
     if (fd >= 0 && !write_all(fd, r.data(), r.size())) {  // EPIPE: the reader went away
       ::close(fd);
       fd = -1;
+      return false;
     }
+    return fd >= 0;
+  }
+  void log_fed(int kind, std::int64_t t) {
+    std::lock_guard<std::mutex> lock(fed_mutex_);
+    fed_[kind].push_back(t);
   }
 
   void play() {
@@ -197,21 +217,26 @@ class FaultRig {
           write_or_close(imu_, imu_record(a, w, t));
         }
         faults_.clear();
-        write_or_close(imu_, imu_record(a, w, due));
+        if (write_or_close(imu_, imu_record(a, w, due))) log_fed(0, due);
         last_imu_t_ = due;
         ++imu_written_;
       } else if (e.kind == 1) {
         if (mag_ < 0) mag_ = try_open(mag_fifo);
         const double m[3] = {e.v[0], e.v[1], e.v[2]};
-        write_or_close(mag_, mag_record(m, due));
+        if (write_or_close(mag_, mag_record(m, due))) log_fed(1, due);
       } else {
         std::lock_guard<std::mutex> lock(pty_mutex_);
         if (master_ < 0) continue;
         std::string line = e.line;
         if (rewrite_) line = rewrite_(line.substr(0, line.size() - 2)) + "\r\n";
-        [[maybe_unused]] const ssize_t w = ::write(master_, line.data(), line.size());
+        const std::int64_t at = monotonic_now_ns();
+        const ssize_t w = ::write(master_, line.data(), line.size());
+        if (w == static_cast<ssize_t>(line.size())) log_fed(2, at);
       }
     }
+    std::lock_guard<std::mutex> lock(fed_mutex_);
+    finished_ = true;
+    finished_cv_.notify_all();
   }
 
   LiveRig rig_;
@@ -225,6 +250,10 @@ class FaultRig {
   std::int64_t last_imu_t_ = 0;                                    // under imu_mutex_
   int mag_ = -1;
   std::atomic<std::uint64_t> imu_written_{0};
+  mutable std::mutex fed_mutex_;
+  std::condition_variable finished_cv_;
+  std::vector<std::int64_t> fed_[3];  // under fed_mutex_
+  bool finished_ = false;             // under fed_mutex_
   std::atomic<bool> stop_{false};
   std::thread player_;
 };

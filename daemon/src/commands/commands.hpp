@@ -20,6 +20,8 @@ void register_simulate(CLI::App& app, int& exit_code);
 void register_replay(CLI::App& app, int& exit_code);
 /// `geoposed run --config FILE [--gpsd ADDR] [--socket PATH]`
 void register_run(CLI::App& app, int& exit_code);
+/// `geoposed record --config FILE --out DIR [--duration S]`
+void register_record(CLI::App& app, int& exit_code);
 /// `geoposed magnetic LAT LON [HEIGHT] [--date YYYY-MM-DD] [--json]`
 void register_magnetic(CLI::App& app, int& exit_code);
 
