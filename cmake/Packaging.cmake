@@ -98,6 +98,8 @@ if(GEOPOSED_HELP2MAN)
     "globally registered 6-DoF pose from camera, GNSS and IMU: service and tools")
   geoposed_man_page(geoposectl geoposectl "--help" "client of the geoposed pose service")
   geoposed_man_page(geoposed-run geoposed "run --help" "the live geoposed service")
+  geoposed_man_page(geoposed-record geoposed "record --help"
+    "record the live devices into a session")
   geoposed_man_page(geoposed-replay geoposed "replay --help"
     "run the geoposed pipeline on a recorded session")
   geoposed_man_page(geoposed-simulate geoposed "simulate --help"
