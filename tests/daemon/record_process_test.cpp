@@ -115,6 +115,34 @@ TEST_F(RecordProcess, RecordingHoldsWhatWasFedAndReplays) {
   EXPECT_GT(read_file(rig_.dir() / "replayed/filter.tum").size(), 1000u);
 }
 
+// A full disk (/dev/full behind imu0/data.csv): the recording stops by itself with the
+// error naming the file, the counters say so, exit status 1. And an --out that holds a
+// session already is refused before any device is opened.
+TEST_F(RecordProcess, WriteErrorStopsTheRecordingWithExitOne) {
+  prepare(10);
+  const fs::path out = rig_.dir() / "full";
+  fs::create_directories(out / "imu0");
+  fs::create_symlink("/dev/full", out / "imu0/data.csv");
+  auto rec = start_recorder(out);
+  rig_.start();
+  const auto line = rec->read_line(15000);  // the counters, printed as it stops
+  ASSERT_TRUE(line) << rec->err();
+  ASSERT_EQ(rec->wait_exit(5000), 1) << rec->err();
+  EXPECT_NE(rec->err().find("imu0/data.csv: write failed: No space left on device"),
+            std::string::npos)
+      << rec->err();
+  const json summary = json::parse(*line);
+  EXPECT_FALSE(summary["ok"].get<bool>());
+  EXPECT_EQ(summary["stopped_by"], "write error");
+  EXPECT_NE(summary["error"].get<std::string>().find("imu0/data.csv"), std::string::npos);
+
+  const auto again = run({GEOPOSED_BINARY, "record", "--config",
+                          (rig_.dir() / "geoposed.yaml").string(), "--out", out.string()});
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.err.find((out / "session.yaml").string() + ": exists"), std::string::npos)
+      << again.err;
+}
+
 /// The newest of `fed` at or before `t` and at or after `from`; 0 when none.
 std::int64_t newest(const std::vector<std::int64_t>& fed, std::int64_t from, std::int64_t t) {
   std::int64_t n = 0;
