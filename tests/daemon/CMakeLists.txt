@@ -12,6 +12,11 @@ add_subdirectory(service)
 # daemon/recorder: SessionRecorder's flush cadence, image order, origin and write errors.
 geoposed_test(recorder_tests SOURCES session_recorder_test.cpp
   LIBS geoposed::recorder geoposed::images opencv_core)
+if(GEOPOSED_BUILD_BENCHMARKS)  # the writer thread's cost per row, frame and flush (not in ctest)
+  add_executable(recorder_bench recorder_bench.cpp)
+  target_link_libraries(recorder_bench PRIVATE geoposed::recorder geoposed_test_support
+    opencv_core benchmark::benchmark)
+endif()
 
 # The progress-line helper of the commands (daemon/src/cli), on an injected clock.
 geoposed_test(progress_tests SOURCES progress_test.cpp LIBS geoposed_cli)
