@@ -60,7 +60,8 @@ contents)
            ./usr/share/doc/geoposed/copyright ./usr/share/doc/geoposed/changelog.Debian.gz \
            ./usr/share/doc/geoposed/service.md \
            ./usr/share/man/man1/geoposed.1.gz ./usr/share/man/man1/geoposectl.1.gz \
-           ./usr/share/man/man1/geoposed-replay.1.gz ./usr/share/man/man1/geoposed-run.1.gz; do
+           ./usr/share/man/man1/geoposed-replay.1.gz ./usr/share/man/man1/geoposed-run.1.gz \
+           ./usr/share/man/man1/geoposed-record.1.gz; do
     grep -qx "$f" <<<"$files" || fail "$f is not in the package"
   done
   if grep -q "^./usr/local" <<<"$files"; then fail "files under /usr/local"; fi
