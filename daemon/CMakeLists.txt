@@ -1,4 +1,5 @@
 add_subdirectory(pipeline)
+add_subdirectory(recorder)
 
 # The executables: `geoposed` (service and tools, one subcommand each) and `geoposectl`.
 #
@@ -20,6 +21,7 @@ add_library(geoposed_commands STATIC
   src/commands/replay.cpp
   src/commands/replay_progress.cpp
   src/commands/run.cpp
+  src/commands/record.cpp
   src/commands/magnetic.cpp
   src/commands/calibrate.cpp
   src/commands/export.cpp

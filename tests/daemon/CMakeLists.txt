@@ -15,6 +15,15 @@ geoposed_test(calibrate_cli_tests SOURCES calibrate_cli_test.cpp
 target_compile_definitions(calibrate_cli_tests PRIVATE
   GEOPOSED_OPENCV_SAMPLES_DIR="/usr/share/doc/opencv-doc/examples/data")
 
+# daemon/recorder: SessionRecorder's flush cadence, image order, origin and write errors.
+geoposed_test(recorder_tests SOURCES session_recorder_test.cpp
+  LIBS geoposed::recorder geoposed::images opencv_core)
+if(GEOPOSED_BUILD_BENCHMARKS)  # the writer thread's cost per row, frame and flush (not in ctest)
+  add_executable(recorder_bench recorder_bench.cpp)
+  target_link_libraries(recorder_bench PRIVATE geoposed::recorder geoposed_test_support
+    opencv_core benchmark::benchmark)
+endif()
+
 # The progress-line helper of the commands (daemon/src/cli), on an injected clock.
 geoposed_test(progress_tests SOURCES progress_test.cpp LIBS geoposed_cli)
 
@@ -50,3 +59,11 @@ target_link_libraries(fault_process_tests PRIVATE geoposed::client geoposed::cor
   GTest::gtest_main)
 target_include_directories(fault_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
 gtest_discover_tests(fault_process_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS fault)
+
+# `geoposed record` end to end on FaultRig's devices (issue 14): counts equal what was
+# fed, the recording replays, SIGKILL at 20 random moments loses at most 1 s. ctest -L record.
+add_executable(record_process_tests record_process_test.cpp)
+target_link_libraries(record_process_tests PRIVATE geoposed::core nlohmann_json::nlohmann_json
+  geoposed_service_test_support util geoposed_test_support GTest::gtest_main)
+target_include_directories(record_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
+gtest_discover_tests(record_process_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS record)
