@@ -163,6 +163,15 @@ TEST(ColmapExport, ASimulatedSessionBecomesColmapInputs) {
   for (const char* step : {"feature_extractor", "mapper", "model_aligner", "gnss_priors.txt"})
     EXPECT_NE(text.find(step), std::string::npos) << step;
   EXPECT_NE(text.find("--ImageReader.camera_model " + model), std::string::npos);
+  // Headless: without these COLMAP 3.8 aborts for want of an OpenGL display (seen running
+  // the script on this machine's Debian colmap).
+  EXPECT_NE(text.find("feature_extractor --database_path database.db --image_path images \\\n"
+                      "  --SiftExtraction.use_gpu 0"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("sequential_matcher --database_path database.db --SiftMatching.use_gpu 0"),
+            std::string::npos)
+      << text;
 
   // Deterministic: a second export writes the same files.
   const fs::path again = dir / "again";

@@ -39,12 +39,14 @@ std::string run_script(const CameraCalibration& cam) {
 # Written by `geoposed export colmap`: COLMAP's sparse reconstruction of images/ with the
 # calibrated camera held fixed, then the model aligned to the GNSS priors (ENU metres at the
 # origin in origin.txt; the priors are antenna positions, hence the tolerance of a few m).
+# SIFT on the CPU (use_gpu 0): COLMAP's GPU SIFT needs an OpenGL display, and without one
+# COLMAP 3.8 aborts ("could not connect to display"), as on a headless device or server.
 set -euo pipefail
 cd "$(dirname "$0")"
 colmap feature_extractor --database_path database.db --image_path images \
-  --ImageReader.single_camera 1 --ImageReader.camera_model {model} \
+  --SiftExtraction.use_gpu 0 --ImageReader.single_camera 1 --ImageReader.camera_model {model} \
   --ImageReader.camera_params "{params}"
-colmap sequential_matcher --database_path database.db
+colmap sequential_matcher --database_path database.db --SiftMatching.use_gpu 0
 mkdir -p sparse aligned
 colmap mapper --database_path database.db --image_path images --output_path sparse \
   --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0 \
