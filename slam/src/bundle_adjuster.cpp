@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
@@ -166,6 +167,86 @@ std::optional<Eigen::Vector2d> reprojection_residual(const BaProblem& problem, c
     return std::nullopt;
   }
   return r;
+}
+
+/// BaOptions::covariance_keyframes: Ceres' Covariance on the final problem. Ceres'
+/// quaternion tangent is on the left and half the angle (EigenQuaternionManifold:
+/// q' = [cos|d|, sin|d| d/|d|] q = Exp(2 d) q, d in W), so the rotation vector is
+/// dtheta_C = 2 R_WC^T d.
+void compute_covariances(ceres::Problem& ceres_problem, BaProblem& problem, const Indexed& ix,
+                         const std::vector<ceres::ResidualBlockId>& observation_block,
+                         const std::vector<std::uint64_t>& ids, BaReport& report) {
+  // A point seen from fewer than two places (one observation left, or rays less than
+  // kMinCovarianceParallaxRad apart: a camera standing still) has a direction its
+  // observations do not fix: held at its estimate, or the Jacobian is rank-deficient.
+  constexpr double kMinCovarianceParallaxRad = 0.5 * 3.14159265358979 / 180.0;
+  std::vector<std::optional<Eigen::Vector3d>> first_ray(problem.points.size());
+  std::vector<double> parallax(problem.points.size(), 0.0);
+  for (std::size_t i = 0; i < problem.observations.size(); ++i) {
+    if (!observation_block[i]) continue;
+    const BaObservation& o = problem.observations[i];
+    const std::size_t p = ix.point.at(o.point_id);
+    const Eigen::Vector3d ray =
+        (problem.points[p].p_W - problem.keyframes[ix.keyframe.at(o.keyframe_id)].T_W_C.p).normalized();
+    if (!first_ray[p]) {
+      first_ray[p] = ray;
+    } else {
+      parallax[p] = std::max(parallax[p], std::acos(std::clamp(first_ray[p]->dot(ray), -1.0, 1.0)));
+    }
+  }
+  for (std::size_t p = 0; p < problem.points.size(); ++p) {
+    double* block = problem.points[p].p_W.data();
+    if (!ceres_problem.HasParameterBlock(block) || ceres_problem.IsParameterBlockConstant(block))
+      continue;
+    if (parallax[p] < kMinCovarianceParallaxRad) ceres_problem.SetParameterBlockConstant(block);
+  }
+  std::vector<std::size_t> keyframes;
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (const std::uint64_t id : ids) {
+    const auto it = ix.keyframe.find(id);
+    if (it == ix.keyframe.end()) continue;
+    BaKeyframe& kf = problem.keyframes[it->second];
+    const double* q = kf.T_W_C.q.coeffs().data();
+    const double* p = kf.T_W_C.p.data();
+    if (kf.fixed || !ceres_problem.HasParameterBlock(q)) continue;
+    keyframes.push_back(it->second);
+    pairs.emplace_back(q, q);
+    pairs.emplace_back(p, p);
+    pairs.emplace_back(p, q);
+  }
+  if (keyframes.empty()) return;
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::SPARSE_QR;
+  covariance_options.num_threads = 1;
+  covariance_options.apply_loss_function = true;
+  ceres::Covariance covariance(covariance_options);
+  if (!covariance.Compute(pairs, &ceres_problem)) {
+    report.covariance_error =
+        "Ceres Covariance::Compute failed (rank-deficient Jacobian: a free gauge or an "
+        "unobservable point)";
+    return;
+  }
+  for (const std::size_t k : keyframes) {
+    const BaKeyframe& kf = problem.keyframes[k];
+    const double* q = kf.T_W_C.q.coeffs().data();
+    const double* p = kf.T_W_C.p.data();
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> qq, pp, pq;
+    if (!covariance.GetCovarianceBlockInTangentSpace(q, q, qq.data()) ||
+        !covariance.GetCovarianceBlockInTangentSpace(p, p, pp.data()) ||
+        !covariance.GetCovarianceBlockInTangentSpace(p, q, pq.data())) {
+      report.covariance_error = "Ceres Covariance: a block could not be read";
+      report.keyframe_covariances.clear();
+      return;
+    }
+    // dtheta_C = 2 R^T d: the rotation block times 4 (carried to C), cross terms times 2.
+    const Eigen::Matrix3d R = 2.0 * kf.T_W_C.q.normalized().toRotationMatrix();
+    Matrix6d c;
+    c.topLeftCorner<3, 3>() = pp;
+    c.topRightCorner<3, 3>() = pq * R;
+    c.bottomLeftCorner<3, 3>() = (pq * R).transpose();
+    c.bottomRightCorner<3, 3>() = R.transpose() * qq * R;
+    report.keyframe_covariances.emplace_back(kf.id, 0.5 * (c + c.transpose()));
+  }
 }
 
 }  // namespace
@@ -342,6 +423,9 @@ BaReport bundle_adjust(BaProblem& problem, const BaOptions& options) {
       classify();
     }
   }
+  if (!options.covariance_keyframes.empty())
+    compute_covariances(ceres_problem, problem, ix, observation_block, options.covariance_keyframes,
+                        report);
   return report;
 }
 

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cstring>
 #include <limits>
@@ -229,6 +231,95 @@ TEST(BundleAdjust, PosePriorPullsAnUnobservedKeyframe) {
   bundle_adjust(problem, solve_fully());
   EXPECT_LT((problem.keyframes[0].T_W_C.p - prior.T_W_C.p).norm(), 1e-6);
   EXPECT_LT(rotation_error(problem.keyframes[0].T_W_C.q, prior.T_W_C.q), 1e-6);
+}
+
+/// A random symmetric positive definite 6x6 covariance with correlations.
+Eigen::Matrix<double, 6, 6> random_covariance(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  Eigen::Matrix<double, 6, 6> A;
+  for (int i = 0; i < 36; ++i) A(i / 6, i % 6) = testing::uniform(rng, -0.1, 0.1);
+  return A * A.transpose() + 1e-3 * Eigen::Matrix<double, 6, 6>::Identity();
+}
+
+TEST(BundleAdjust, CovarianceOfAKeyframeHeldByOnePriorIsThePriorsCovariance) {
+  // One keyframe, rotated far from the identity, held only by a pose prior: the
+  // posterior covariance is the prior's own, in the same convention ([dp W, dtheta C]),
+  // cross terms included: this pins Ceres' left tangent carried to C.
+  BaProblem problem = make_scene(1, 0);
+  problem.keyframes[0].T_W_C = testing::scene_keyframe_pose(4);
+  problem.keyframes[0].T_W_C.q =
+      Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()));
+  BaPosePrior prior{.keyframe_id = problem.keyframes[0].id,
+                    .T_W_C = problem.keyframes[0].T_W_C,
+                    .covariance = random_covariance(3)};
+  problem.pose_priors.push_back(prior);
+  BaOptions options = solve_fully();
+  options.covariance_keyframes = {problem.keyframes[0].id, 12345};  // unknown ids: skipped
+  const BaReport report = bundle_adjust(problem, options);
+  ASSERT_TRUE(report.covariance_error.empty()) << report.covariance_error;
+  ASSERT_EQ(report.keyframe_covariances.size(), 1u);
+  EXPECT_EQ(report.keyframe_covariances[0].first, problem.keyframes[0].id);
+  EXPECT_LT((report.keyframe_covariances[0].second - prior.covariance).norm(),
+            1e-7 * prior.covariance.norm());
+}
+
+TEST(BundleAdjust, CovarianceOfTwoIndependentPriorsIsHalved) {
+  BaProblem problem = make_scene(1, 0);
+  problem.keyframes[0].T_W_C.q = Eigen::Quaterniond(Eigen::AngleAxisd(-0.7, Eigen::Vector3d::UnitY()));
+  const Eigen::Matrix<double, 6, 6> c = random_covariance(9);
+  for (int i = 0; i < 2; ++i)
+    problem.pose_priors.push_back(BaPosePrior{.keyframe_id = problem.keyframes[0].id,
+                                              .T_W_C = problem.keyframes[0].T_W_C,
+                                              .covariance = c});
+  BaOptions options = solve_fully();
+  options.covariance_keyframes = {problem.keyframes[0].id};
+  const BaReport report = bundle_adjust(problem, options);
+  ASSERT_EQ(report.keyframe_covariances.size(), 1u);
+  EXPECT_LT((report.keyframe_covariances[0].second - 0.5 * c).norm(), 1e-7 * c.norm());
+}
+
+TEST(BundleAdjust, CovarianceOfAFreeGaugeIsRefusedNotInvented) {
+  // Observations only, nothing fixed: 7 free dimensions, a rank-deficient Jacobian.
+  BaProblem problem = make_scene(4, 60);
+  BaOptions options = solve_fully();
+  options.covariance_keyframes = {problem.keyframes[1].id};
+  const BaReport report = bundle_adjust(problem, options);
+  EXPECT_TRUE(report.keyframe_covariances.empty());
+  EXPECT_FALSE(report.covariance_error.empty());
+}
+
+TEST(BundleAdjust, CovarianceShrinksWithGnssAnchorsAndIsSymmetricPositiveDefinite) {
+  BaProblem problem = make_scene(10, 300);
+  for (auto& kf : problem.keyframes) {
+    BaPosePrior prior{.keyframe_id = kf.id, .T_W_C = kf.T_W_C,
+                      .covariance = Eigen::Matrix<double, 6, 6>::Identity() * 0.25};
+    problem.pose_priors.push_back(prior);
+  }
+  BaOptions options = solve_fully();
+  for (const auto& kf : problem.keyframes) options.covariance_keyframes.push_back(kf.id);
+  BaProblem anchored = problem;
+  for (const auto& kf : anchored.keyframes)
+    anchored.gnss_anchors.push_back(BaGnssAnchor{.keyframe_id = kf.id,
+                                                 .p_W_antenna = kf.T_W_C.p,
+                                                 .p_C_antenna = Eigen::Vector3d::Zero(),
+                                                 .cov_W = Eigen::Matrix3d::Identity() * 0.01,
+                                                 .bias_id = std::nullopt});
+  const BaReport a = bundle_adjust(problem, options);
+  const BaReport b = bundle_adjust(anchored, options);
+  ASSERT_EQ(a.keyframe_covariances.size(), 10u) << a.covariance_error;
+  ASSERT_EQ(b.keyframe_covariances.size(), 10u) << b.covariance_error;
+  for (std::size_t k = 0; k < 10; ++k) {
+    const auto& ca = a.keyframe_covariances[k].second;
+    const auto& cb = b.keyframe_covariances[k].second;
+    EXPECT_LT((ca - ca.transpose()).norm(), 1e-12);
+    const double min_eigenvalue =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(cb).eigenvalues().minCoeff();
+    EXPECT_GT(min_eigenvalue, 0);
+    // Ten priors of 0.5 m (shared by the map through the points) against ten 0.1 m fixes.
+    const double trace_a = ca.block(0, 0, 3, 3).trace(), trace_b = cb.block(0, 0, 3, 3).trace();
+    EXPECT_LT(trace_b, 0.5 * trace_a);
+    EXPECT_LT(trace_b, 3 * 0.01);
+  }
 }
 
 /// Replaces a fifth of the observations of every point seen 5 times or more (every fifth

@@ -14,6 +14,8 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "geoposed/core/pose.hpp"
@@ -128,6 +130,12 @@ struct BaOptions {
   bool resolve_without_outliers = true;
   /// Linear solver: DENSE_SCHUR up to this many adjusted keyframes, SPARSE_SCHUR above.
   int dense_schur_max_keyframes = 40;
+  /// Keyframes whose pose covariance is computed after the last solve (Ceres'
+  /// `Covariance`, SPARSE_QR on the final problem's Jacobian, robust losses applied);
+  /// empty: none. Points seen from less than 0.5 deg of parallax (one observation left,
+  /// a camera standing still) are held at their estimate for it: their depth would be
+  /// unobservable. Points fixed for the covariance add no uncertainty of their own.
+  std::vector<std::uint64_t> covariance_keyframes = {};
 };
 
 /// Costs are Ceres' (0.5 * sum of robustified squared residuals, all residual types).
@@ -145,6 +153,13 @@ struct BaReport {
   /// outlier_sigmas, whose point is not in front of its camera (before or after), or
   /// that the second solve (resolve_without_outliers) left out.
   std::vector<int> outlier_observations;
+  /// For each id of BaOptions::covariance_keyframes that was adjusted (not fixed, touched
+  /// by a residual), in that order: the covariance of [dp (W), dtheta (C)] of its pose,
+  /// PoseEstimate's convention (q_true = q Exp(dtheta), p_true = p + dp). Empty, with
+  /// `covariance_error` saying why, when Ceres could not compute it (a rank-deficient
+  /// Jacobian: a gauge the residuals leave free).
+  std::vector<std::pair<std::uint64_t, Eigen::Matrix<double, 6, 6>>> keyframe_covariances;
+  std::string covariance_error;
 };
 
 /// Adjusts the non-fixed keyframes and points of `problem` in place (quaternions are
