@@ -19,6 +19,7 @@ add_library(geoposed_commands STATIC
   src/commands/simulate.cpp
   src/commands/replay.cpp
   src/commands/replay_progress.cpp
+  src/commands/refine.cpp
   src/commands/run.cpp
   src/commands/magnetic.cpp
 )

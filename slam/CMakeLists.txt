@@ -27,6 +27,9 @@ add_library(geoposed_slam STATIC
   # slam-visiononly: the start without priors (no GNSS)
   src/vision_only_init.cpp
   src/imu_attitude.cpp
+
+  # slam-refine: the offline bundle-adjusted reference (geoposed refine)
+  src/refiner.cpp
 )
 add_library(geoposed::slam ALIAS geoposed_slam)
 target_include_directories(geoposed_slam PUBLIC include)

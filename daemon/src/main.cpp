@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   geoposed::commands::register_bench(app, exit_code);
   geoposed::commands::register_simulate(app, exit_code);
   geoposed::commands::register_replay(app, exit_code);
+  geoposed::commands::register_refine(app, exit_code);
   geoposed::commands::register_run(app, exit_code);
   geoposed::commands::register_magnetic(app, exit_code);
   if (const auto status = geoposed::cli::parse(app, argc, argv, std::cout, std::cerr))

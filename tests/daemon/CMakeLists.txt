@@ -44,3 +44,7 @@ target_link_libraries(fault_process_tests PRIVATE geoposed::client geoposed::cor
   GTest::gtest_main)
 target_include_directories(fault_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
 gtest_discover_tests(fault_process_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS fault)
+
+# geoposed refine (issue 13): the real executable on a short simulated walk.
+geoposed_test(refine_cli_tests SOURCES refine_cli_test.cpp
+  LIBS geoposed::bench geoposed::core nlohmann_json::nlohmann_json)

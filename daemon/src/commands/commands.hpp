@@ -18,6 +18,8 @@ void register_bench(CLI::App& app, int& exit_code);
 void register_simulate(CLI::App& app, int& exit_code);
 /// `geoposed replay SESSION [--out DIR] [--speed F] [--no-slam] ...`
 void register_replay(CLI::App& app, int& exit_code);
+/// `geoposed refine SESSION --out DIR [--covariance-every N] [--quiet]`
+void register_refine(CLI::App& app, int& exit_code);
 /// `geoposed run --config FILE [--gpsd ADDR] [--socket PATH]`
 void register_run(CLI::App& app, int& exit_code);
 /// `geoposed magnetic LAT LON [HEIGHT] [--date YYYY-MM-DD] [--json]`

@@ -37,6 +37,8 @@ constexpr TrajectorySpec kTrajectories[] = {
     {"camera_live", "camera_live.tum", "C", true, true},
     {"keyframes", "keyframes.tum", "C", true},
     {"gnss", "gnss.tum", "A", false},
+    // geoposed refine's output directory (docs/refine.md).
+    {"reference", "reference.tum", "C", true, true},
 };
 
 std::vector<Eigen::Vector3d> positions(const std::vector<AssociatedPair>& pairs, bool est) {
