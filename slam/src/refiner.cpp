@@ -339,8 +339,19 @@ RefineResult Refiner::solve(const std::function<void(const std::string&)>& on_st
     for (const auto& o : r.observations)
       if (o.second.z() > 1e-3) ++views[o.first];
   problem = BaProblem{};
-  for (const Registered& r : registered)
-    problem.keyframes.push_back(BaKeyframe{.id = r.frame, .T_W_C = pose[r.frame], .fixed = false});
+  // The chain of frames the priors join: every frame (an unregistered one has no
+  // observations; its priors carry the track across a gap frame by frame, as stiffly as
+  // the filter's motion is known, instead of one weak prior over the whole gap), or
+  // the registered ones only.
+  std::vector<std::size_t> chain;
+  {
+    std::set<std::size_t> in;
+    for (const Registered& r : registered) in.insert(r.frame);
+    for (std::size_t f = 0; f < frames_.size(); ++f)
+      if (config_.chain_unregistered_frames || in.count(f)) chain.push_back(f);
+  }
+  for (const std::size_t f : chain)
+    problem.keyframes.push_back(BaKeyframe{.id = f, .T_W_C = pose[f], .fixed = false});
   for (const auto& [id, n] : views)
     if (n >= 2) problem.points.push_back(BaPoint{.id = id, .p_W = points.at(id), .fixed = false});
   const double sigma = config_.pixel_sigma / focal_px_;
@@ -350,28 +361,28 @@ RefineResult Refiner::solve(const std::function<void(const std::string&)>& on_st
         problem.observations.push_back(BaObservation{
             .keyframe_id = r.frame, .point_id = id, .xy = f.head<2>() / f.z(), .sigma = sigma});
   // Priors: the filter's pose (de-weighted) and motion.
-  for (std::size_t k = 0; k < registered.size(); ++k) {
-    const FrameData& fd = frames_[registered[k].frame];
+  for (std::size_t k = 0; k < chain.size(); ++k) {
+    const FrameData& fd = frames_[chain[k]];
     const bool first = k == 0;
     const double dt =
-        first ? 1.0 : std::max(to_seconds(fd.t_ns - frames_[registered[k - 1].frame].t_ns), 1e-3);
+        first ? 1.0 : std::max(to_seconds(fd.t_ns - frames_[chain[k - 1]].t_ns), 1e-3);
     const PriorDeweighting w{
         .position = first ? 1.0 : correlation_factor(config_.pose_prior_position_correlation_s, dt),
         .tilt = correlation_factor(config_.pose_prior_tilt_correlation_s, dt),
         .yaw = correlation_factor(config_.pose_prior_yaw_correlation_s, dt)};
     problem.pose_priors.push_back(BaPosePrior{
-        .keyframe_id = registered[k].frame,
+        .keyframe_id = chain[k],
         .T_W_C = fd.prior,
         .covariance = deweighted_prior_covariance(fd.prior_covariance, fd.prior.q, w)});
     if (first) continue;
-    const FrameData& pa = frames_[registered[k - 1].frame];
+    const FrameData& pa = frames_[chain[k - 1]];
     const double sp = config_.relative_sigma_m_floor + config_.relative_sigma_m_per_s * dt;
     const double sr = config_.relative_sigma_rad_floor + config_.relative_sigma_rad_per_s * dt;
     Matrix6d c = Matrix6d::Zero();
     c.diagonal().head<3>().setConstant(sp * sp);
     c.diagonal().tail<3>().setConstant(sr * sr);
-    problem.relative_poses.push_back(BaRelativePose{.keyframe_a = registered[k - 1].frame,
-                                                    .keyframe_b = registered[k].frame,
+    problem.relative_poses.push_back(BaRelativePose{.keyframe_a = chain[k - 1],
+                                                    .keyframe_b = chain[k],
                                                     .T_Ca_Cb = pa.prior.inverse() * fd.prior,
                                                     .covariance = c});
   }
@@ -381,22 +392,18 @@ RefineResult Refiner::solve(const std::function<void(const std::string&)>& on_st
   // frame: the nearest).
   std::map<std::uint64_t, const SlamGnssFix*> anchor_of;
   for (const SlamGnssFix& fix : gnss_) {
-    const auto it = std::lower_bound(registered.begin(), registered.end(), fix.t_ns,
-                                     [&](const Registered& r, TimestampNs t) {
-                                       return frames_[r.frame].t_ns < t;
-                                     });
-    const Registered* best = nullptr;
-    for (auto c = it == registered.begin() ? it : std::prev(it);
-         c != registered.end() && c <= it; ++c) {
-      const DurationNs dt = std::abs(frames_[c->frame].t_ns - fix.t_ns);
+    const auto it = std::lower_bound(chain.begin(), chain.end(), fix.t_ns,
+                                     [&](std::size_t f, TimestampNs t) { return frames_[f].t_ns < t; });
+    std::optional<std::size_t> best;
+    for (auto c = it == chain.begin() ? it : std::prev(it); c != chain.end() && c <= it; ++c) {
+      const DurationNs dt = std::abs(frames_[*c].t_ns - fix.t_ns);
       if (dt <= config_.gnss_anchor_max_dt_ns &&
-          (!best || dt < std::abs(frames_[best->frame].t_ns - fix.t_ns)))
-        best = &*c;
+          (!best || dt < std::abs(frames_[*best].t_ns - fix.t_ns)))
+        best = *c;
     }
     if (!best) continue;
-    auto& slot = anchor_of[best->frame];
-    if (!slot || std::abs(fix.t_ns - frames_[best->frame].t_ns) <
-                     std::abs(slot->t_ns - frames_[best->frame].t_ns))
+    auto& slot = anchor_of[*best];
+    if (!slot || std::abs(fix.t_ns - frames_[*best].t_ns) < std::abs(slot->t_ns - frames_[*best].t_ns))
       slot = &fix;
   }
   const double w2 = config_.gnss_white_share * config_.gnss_white_share;
@@ -500,7 +507,10 @@ RefineResult Refiner::solve(const std::function<void(const std::string&)>& on_st
   std::map<std::uint64_t, const Matrix6d*> covariance;
   for (const auto& [id, c] : st.ba.keyframe_covariances) covariance.emplace(id, &c);
   st.covariance_frames = covariance.size();
+  std::set<std::uint64_t> is_registered;
+  for (const Registered& r : registered) is_registered.insert(r.frame);
   for (const BaKeyframe& k : problem.keyframes) {
+    if (!is_registered.count(k.id)) continue;
     const FrameData& fd = frames_[k.id];
     RefinedFrame r{.t_ns = fd.t_ns, .sequence = fd.sequence, .T_W_C = k.T_W_C,
                    .inliers = inliers_of_frame[k.id], .covariance = std::nullopt};

@@ -92,6 +92,12 @@ struct RefinerConfig {
   RefinerLoopConfig loop;
 
   double pixel_sigma = 1.0;  ///< image noise [px]
+  /// Frames that could not be registered stay in the adjustment, held by their priors
+  /// only (not in the result): the filter's motion frame by frame carries the track
+  /// across a gap in the images (a corner that loses every track). Off (the default;
+  /// on it was no better on the tuning seeds 1 and 4, docs/refine.md): the registered
+  /// frames only, one relative prior over the whole gap.
+  bool chain_unregistered_frames = false;
   BaOptions ba{.max_iterations = 50, .dense_schur_max_keyframes = 40};
   /// Covariance of every covariance_stride-th registered frame (0: none).
   int covariance_stride = 1;
