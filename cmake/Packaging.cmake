@@ -100,6 +100,8 @@ if(GEOPOSED_HELP2MAN)
   geoposed_man_page(geoposed-run geoposed "run --help" "the live geoposed service")
   geoposed_man_page(geoposed-replay geoposed "replay --help"
     "run the geoposed pipeline on a recorded session")
+  geoposed_man_page(geoposed-refine geoposed "refine --help"
+    "offline bundle adjustment of a whole session: the bundle-adjusted reference")
   geoposed_man_page(geoposed-simulate geoposed "simulate --help"
     "write a synthetic session with ground truth")
   geoposed_man_page(geoposed-bench geoposed "bench --help"
