@@ -102,6 +102,8 @@ if(GEOPOSED_HELP2MAN)
     "record the live devices into a session")
   geoposed_man_page(geoposed-replay geoposed "replay --help"
     "run the geoposed pipeline on a recorded session")
+  geoposed_man_page(geoposed-refine geoposed "refine --help"
+    "offline bundle adjustment of a whole session: the bundle-adjusted reference")
   geoposed_man_page(geoposed-simulate geoposed "simulate --help"
     "write a synthetic session with ground truth")
   geoposed_man_page(geoposed-bench geoposed "bench --help"

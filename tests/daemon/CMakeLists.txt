@@ -67,3 +67,7 @@ target_link_libraries(record_process_tests PRIVATE geoposed::core nlohmann_json:
   geoposed_service_test_support util geoposed_test_support GTest::gtest_main)
 target_include_directories(record_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
 gtest_discover_tests(record_process_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS record)
+
+# geoposed refine (issue 13): the real executable on a short simulated walk.
+geoposed_test(refine_cli_tests SOURCES refine_cli_test.cpp
+  LIBS geoposed::bench geoposed::core nlohmann_json::nlohmann_json)
