@@ -10,6 +10,7 @@ add_library(geoposed_fusion
   src/gnss_measurement.cpp
   src/gnss_only_estimate.cpp
   src/mag_heading_update.cpp
+  src/mag_field_reference.cpp
   src/mag_calibration.cpp
   src/zero_velocity_update.cpp
   src/pose_update.cpp

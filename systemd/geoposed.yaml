@@ -58,8 +58,11 @@ calibration:
 # The values shown are the defaults.
 # fusion:
 #   magnetometer: {enabled: true, max_rate_hz: 2, heading_sigma_deg: 5,  # enabled: false
-#                  norm_tolerance: 0.08,          # for a magnetometer without hard-iron
-#                  inclination_tolerance_deg: 8}  # calibration
+#                  norm_tolerance: 0.08,          # disturbance check before the first fix
+#                  inclination_tolerance_deg: 8,  # (afterwards: the World Magnetic Model's field)
+#                  field_from_model: true,        # the WMM's field at the first fix as reference
+#                  local_anomaly_uT: 1,           # what the WMM cannot know about the place
+#                  local_anomaly_deg: 1}          # (raise them at a known magnetic anomaly)
 #   gnss: {error_correlation_s: 40, velocity_sigma_mps: 0.3, use_velocity: true,
 #          sigma_scale: 1.3}    # 1 for a receiver whose accuracy was checked on a survey
 #   zupt: {enabled: true}

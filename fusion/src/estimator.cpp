@@ -307,7 +307,10 @@ void Estimator::check_yaw_reset() {
   // the reset brings it back.
   if (config_.mag.enabled) {
     mag_stopped_ = true;
-    if (config_.mag.calibrate) mag_cal_ = MagCalibrator(config_.mag.calibration);
+    if (config_.mag.calibrate) {
+      mag_cal_ = MagCalibrator(config_.mag.calibration);
+      if (field_reference_) mag_cal_.set_reference(*field_reference_);
+    }
   }
   Queued q;
   q.t_ns = st.x.t_ns;
@@ -344,16 +347,24 @@ void Estimator::check_yaw_alignment() {
 
 void Estimator::add_gnss(const GnssFix& fix) {
   ++counters_.gnss_fixes;
-  if (config_.mag.declination_from_model && !model_declination_rad_ && !config_.declination_rad &&
+  // The World Magnetic Model at the first usable fix: the declination (when nothing else
+  // gives one) and the field's reference of the calibration and the disturbance check.
+  if (!model_field_done_ && (config_.mag.declination_from_model || config_.mag.field_from_model) &&
       std::isfinite(fix.position.latitude_deg) && std::isfinite(fix.position.longitude_deg) &&
       std::abs(fix.position.latitude_deg) <= 90.0) {
+    model_field_done_ = true;
     const MagneticFieldModel wmm = MagneticFieldModel::wmm2025();
     const double year = fix.utc_unix_ns ? decimal_year_of_unix_ns(*fix.utc_unix_ns)
                                         : config_.mag.model_decimal_year.value_or(wmm.epoch());
     const double h = std::isfinite(fix.position.height_m) ? fix.position.height_m : 0.0;
-    model_declination_rad_ =
-        wmm.field({fix.position.latitude_deg, fix.position.longitude_deg, h}, year)
-            .declination_deg * (std::numbers::pi / 180.0);
+    const MagneticElements field =
+        wmm.field({fix.position.latitude_deg, fix.position.longitude_deg, h}, year);
+    if (config_.mag.declination_from_model && !config_.declination_rad)
+      model_declination_rad_ = field.declination_deg * (std::numbers::pi / 180.0);
+    if (config_.mag.field_from_model && config_.mag.enabled) {
+      field_reference_ = mag_field_reference(field, config_.mag.reference);
+      mag_cal_.set_reference(*field_reference_);
+    }
   }
   const GnssConversion conv = convert_gnss_fix(fix, config_.world, config_.gnss);
   if (!conv.measurement) {
@@ -435,7 +446,11 @@ void Estimator::add_mag(const MagSample& m) {
         history_.back().state.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() -
             yaw_variance(history_.back().state),
         1e-6));
-    if (mag_cal_.add(m.m_B, up_B, std::max(tilt_sigma, 0.01))) ++counters_.mag_calibration_samples;
+    const bool was_converged = mag_cal_.converged();
+    if (mag_cal_.add(m.m_B, up_B, std::max(tilt_sigma, 0.01)))
+      ++counters_.mag_calibration_samples;
+    else if (was_converged && mag_cal_.last_disturbed())
+      ++counters_.mag_calibration_disturbed;
     if (!mag_cal_.converged()) {
       ++counters_.mag_uncalibrated;
       return;
@@ -462,10 +477,14 @@ void Estimator::add_mag(const MagSample& m) {
     mm.sigma_calibration_rad = mag_cal_.heading_sigma(up_B);
     mm.ref_norm_uT = cal.field_norm_uT;
     mm.ref_incl_rad = cal.field_inclination_rad;
+    mm.calibration_cov = cal.hard_iron_cov;
+    mm.calibration_rms_uT = cal.residual_rms_uT;
   } else {
     mm.ref_norm_uT = field_norm_uT_;
     mm.ref_incl_rad = field_incl_rad_;
   }
+  if (field_reference_) mm.reference = field_reference_;
+  if (config_.mag.field_norm_uT || config_.mag.field_inclination_rad) mm.reference.reset();
   if (config_.mag.field_norm_uT) mm.ref_norm_uT = config_.mag.field_norm_uT;
   if (config_.mag.field_inclination_rad) mm.ref_incl_rad = config_.mag.field_inclination_rad;
   q.m = mm;
@@ -741,12 +760,42 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     const Eigen::Vector3d m_W = st.x.q_WB * m->z.m_B;
     const double norm = m_W.norm();
     const double incl = std::atan2(-m_W.z(), m_W.head<2>().norm());
-    const bool disturbed =
-        (m->ref_norm_uT && std::fabs(norm - *m->ref_norm_uT) >
-                               config_.mag.norm_tolerance * *m->ref_norm_uT) ||
-        (m->ref_incl_rad &&
-         std::fabs(incl - *m->ref_incl_rad) > config_.mag.inclination_tolerance_rad);
-    if (disturbed) {
+    bool norm_off = false, incl_off = false;
+    if (m->reference) {
+      // Against the model's field: what the reference's sigma, the calibration's
+      // uncertainty and residual and the sensor noise explain (MagTuning::disturbance_sigmas).
+      const MagFieldReference& ref = *m->reference;
+      const Eigen::Vector3d c_hat = m->z.m_B / std::max(m->z.m_B.norm(), 1e-9);
+      const double noise2 = config_.mag.noise.sigma_field_uT * config_.mag.noise.sigma_field_uT +
+                            m->calibration_rms_uT * m->calibration_rms_uT;
+      const double var_norm = ref.norm_sigma_uT * ref.norm_sigma_uT +
+                              c_hat.dot(m->calibration_cov * c_hat) + noise2;
+      // The inclination: b's error normal to the field turns it, so does the tilt error.
+      const double b_perp2 =
+          std::max(m->calibration_cov.trace() - c_hat.dot(m->calibration_cov * c_hat), 0.0);
+      const double tilt_var = std::max(
+          st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() - yaw_variance(st), 0.0);
+      const double n2 = std::max(norm * norm, 1.0);
+      const double var_incl = ref.inclination_sigma_rad * ref.inclination_sigma_rad + tilt_var +
+                              (b_perp2 + noise2) / n2;
+      const double k = config_.mag.disturbance_sigmas;
+      norm_off = std::fabs(norm - ref.norm_uT) > k * std::sqrt(var_norm);
+      incl_off = std::fabs(incl - ref.inclination_rad) > k * std::sqrt(var_incl);
+    } else {
+      norm_off = m->ref_norm_uT &&
+                 std::fabs(norm - *m->ref_norm_uT) > config_.mag.norm_tolerance * *m->ref_norm_uT;
+      incl_off = m->ref_incl_rad &&
+                 std::fabs(incl - *m->ref_incl_rad) > config_.mag.inclination_tolerance_rad;
+    }
+    if (record) {
+      const std::uint8_t now = (norm_off ? 1 : 0) | (incl_off ? 2 : 0);
+      if (q.disturbed & 1) --counters_.mag_disturbed_norm;
+      if (q.disturbed & 2) --counters_.mag_disturbed_inclination;
+      if (now & 1) ++counters_.mag_disturbed_norm;
+      if (now & 2) ++counters_.mag_disturbed_inclination;
+      q.disturbed = now;
+    }
+    if (norm_off || incl_off) {
       set_outcome(q.out1, Outcome::kPrecheck, counters_.mag_heading, record);
       return;
     }

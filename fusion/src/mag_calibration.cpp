@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -21,6 +22,7 @@ void MagCalibrator::set_prior(const MagCalibration& c) {
   equations_ = 0;
   last_used_.reset();
   up_sum_.setZero();
+  tilt_var_sum_ = 0.0;
   m_sum_.setZero();
   mm_sum_.setZero();
   prior_cov_ = c.hard_iron_cov;
@@ -41,8 +43,17 @@ void MagCalibrator::set_prior(const MagCalibration& c) {
   }
 }
 
+void MagCalibrator::set_reference(const MagFieldReference& r) {
+  if (!(r.norm_uT > 0.0) || !(r.norm_sigma_uT > 0.0) || !(r.inclination_sigma_rad > 0.0) ||
+      !std::isfinite(r.inclination_rad))
+    return;
+  reference_ = r;
+  if (cal_.samples > 0) solve();
+}
+
 bool MagCalibrator::add(const Eigen::Vector3d& m_B, const Eigen::Vector3d& up_in,
                         double tilt_sigma_rad) {
+  last_disturbed_ = false;
   if (!m_B.allFinite() || !up_in.allFinite() || up_in.norm() < 0.5) return false;
   const Eigen::Vector3d u = up_in.normalized();
   if (last_used_ && (m_B - *last_used_).norm() < config_.min_step_uT) return false;
@@ -51,8 +62,10 @@ bool MagCalibrator::add(const Eigen::Vector3d& m_B, const Eigen::Vector3d& up_in
   if (have_fit) {
     const double z_up = -cal_.field_norm_uT * std::sin(cal_.field_inclination_rad);
     const double gate = std::max(config_.gate_uT, 4.0 * cal_.residual_rms_uT);
-    if (std::fabs(c.norm() - cal_.field_norm_uT) > gate || std::fabs(c.dot(u) - z_up) > gate)
+    if (std::fabs(c.norm() - cal_.field_norm_uT) > gate || std::fabs(c.dot(u) - z_up) > gate) {
+      last_disturbed_ = true;
       return false;  // a local disturbance, not the Earth's field
+    }
   }
   const double F = cal_.field_norm_uT > 0.0 ? cal_.field_norm_uT : std::max(c.norm(), 20.0);
   // sphere: [2 m, 1, 0] x = |m|^2, sigma ~ 2 F sigma_uT
@@ -71,6 +84,7 @@ bool MagCalibrator::add(const Eigen::Vector3d& m_B, const Eigen::Vector3d& up_in
   equations_ += 2;
   last_used_ = m_B;
   up_sum_ += u;
+  tilt_var_sum_ += tilt_sigma_rad * tilt_sigma_rad;
   m_sum_ += m_B;
   mm_sum_ += m_B * m_B.transpose();
   ++cal_.samples;
@@ -78,34 +92,80 @@ bool MagCalibrator::add(const Eigen::Vector3d& m_B, const Eigen::Vector3d& up_in
   return true;
 }
 
+namespace {
+
+using Vec5 = Eigen::Matrix<double, 5, 1>;
+using Mat5 = Eigen::Matrix<double, 5, 5>;
+
+/// The reference's prior on (F^2, Z_up) = (k + |b|^2, x_4), linearised at b0: its
+/// information G^T W G and right-hand side G^T W t (g(x) ~ G x - (|b0|^2, 0)).
+void reference_terms(const MagFieldReference& r, const Eigen::Vector3d& b0, Mat5& info,
+                     Vec5& rhs) {
+  const double F = r.norm_uT, I = r.inclination_rad;
+  Eigen::Matrix2d J;  // d(F^2, Z_up) / d(F, I)
+  J << 2.0 * F, 0.0, -std::sin(I), -F * std::cos(I);
+  const Eigen::Matrix2d S =
+      Eigen::Vector2d(r.norm_sigma_uT * r.norm_sigma_uT,
+                      r.inclination_sigma_rad * r.inclination_sigma_rad).asDiagonal();
+  const Eigen::Matrix2d W = (J * S * J.transpose()).inverse();
+  Eigen::Matrix<double, 2, 5> G = Eigen::Matrix<double, 2, 5>::Zero();
+  G.block<1, 3>(0, 0) = 2.0 * b0.transpose();
+  G(0, 3) = 1.0;
+  G(1, 4) = 1.0;
+  const Eigen::Vector2d t(F * F + b0.squaredNorm(), r.vertical_up_uT());
+  info = G.transpose() * W * G;
+  rhs = G.transpose() * W * t;
+}
+
+}  // namespace
+
 void MagCalibrator::solve() {
   const Eigen::LDLT<Mat5> ldlt(info_);
   if (ldlt.info() != Eigen::Success) return;
-  const Vec5 x = ldlt.solve(rhs_);
+  Vec5 x = ldlt.solve(rhs_);
   if (!x.allFinite()) return;
+  // With a reference: Gauss-Newton on the samples plus the reference's prior (its F^2
+  // term is linear in x only at a given b).
+  Mat5 ref_info = Mat5::Zero();
+  if (reference_) {
+    Vec5 ref_rhs;
+    for (int it = 0; it < 5; ++it) {
+      reference_terms(*reference_, x.head<3>(), ref_info, ref_rhs);
+      const Eigen::LDLT<Mat5> l(info_ + ref_info);
+      if (l.info() != Eigen::Success) return;
+      const Vec5 next = l.solve(rhs_ + ref_rhs);
+      if (!next.allFinite()) return;
+      const bool done = (next - x).norm() < 1e-6;
+      x = next;
+      if (done) break;
+    }
+    reference_terms(*reference_, x.head<3>(), ref_info, ref_rhs);
+  }
   const double F2 = x(3) + x.head<3>().squaredNorm();
   if (!(F2 > 1.0)) return;
-  const double chi2 = std::max(yy_ - x.dot(rhs_), 0.0);
+  // The samples' residual at x (x minimises it only without a reference).
+  const double chi2 = std::max(yy_ - 2.0 * x.dot(rhs_) + x.dot(info_ * x), 0.0);
   const int dof = equations_ - 5;
   const double scale = dof > 0 ? std::max(1.0, chi2 / dof) : 1.0;
   // b's covariance from this run's samples (the fit's information without the prior's on
-  // b, with the default weak prior instead, to keep it regular): the unspread directions
-  // below are about these samples; a stored calibration (the prior) is independent
-  // knowledge, combined afterwards.
+  // b, with the default weak prior instead, to keep it regular), scaled by their residual,
+  // plus the reference's information: the unspread directions below are about these
+  // samples; a stored calibration (the prior) is independent knowledge, combined afterwards.
   const double weak_var = config_.prior_sigma_uT * config_.prior_sigma_uT;
   const bool stored_prior = prior_cov_ != Eigen::Matrix3d::Identity() * weak_var;
   const Eigen::Matrix3d prior_info = prior_cov_.inverse();
   const Eigen::Matrix3d weak_info = Eigen::Matrix3d::Identity() / weak_var;
   Mat5 info_run = info_;
   if (stored_prior) info_run.topLeftCorner<3, 3>() += weak_info - prior_info;
-  const Eigen::LDLT<Mat5> ldlt_run(info_run);
+  const Eigen::LDLT<Mat5> ldlt_run(info_run / scale + ref_info);
   if (ldlt_run.info() != Eigen::Success) return;
-  const Mat5 cov = ldlt_run.solve(Mat5::Identity()) * scale;
+  const Mat5 cov = ldlt_run.solve(Mat5::Identity());
   Eigen::Matrix3d cov_b = 0.5 * (cov.topLeftCorner<3, 3>() + cov.topLeftCorner<3, 3>().transpose());
   const double F = std::sqrt(F2);
   const double incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
   // Directions the samples do not spread along (module comment): b's variance there is
-  // what the field-strength prior allows for the vertical field given the horizontal one.
+  // what the field-strength prior allows for the vertical field given the horizontal one,
+  // or, near the mean up and with a reference, what the reference and the tilt allow.
   const double n = cal_.samples;
   const Eigen::Vector3d mean = m_sum_ / n;
   const Eigen::Matrix3d scatter = mm_sum_ / n - mean * mean.transpose();
@@ -118,6 +178,8 @@ void MagCalibrator::solve() {
     const double z_hi = std::sqrt(config_.field_max_uT * config_.field_max_uT - H * H);
     unobservable_var = (z_hi - z_lo) * (z_hi - z_lo) / 12.0;  // uniform over the range
   }
+  const Eigen::Vector3d up_mean =
+      up_sum_.norm() > 0.0 ? Eigen::Vector3d(up_sum_.normalized()) : Eigen::Vector3d::Zero();
   cal_.observable_axes = 0;
   for (int i = 0; i < 3; ++i) {
     if (es.eigenvalues()(i) >= min_var) {
@@ -125,7 +187,15 @@ void MagCalibrator::solve() {
       continue;
     }
     const Eigen::Vector3d e = es.eigenvectors().col(i);
-    cov_b += std::max(unobservable_var - e.dot(cov_b * e), 0.0) * e * e.transpose();
+    double floor_var = unobservable_var;
+    const double c = std::fabs(e.dot(up_mean));
+    if (reference_ && c > std::cos(25.0 * std::numbers::pi / 180.0)) {
+      const double sz = reference_->vertical_sigma_uT();
+      const double ref_var = (sz * sz + F * F * tilt_var_sum_ / n) / (c * c);
+      floor_var = std::min(floor_var, ref_var);
+      if (floor_var <= min_var) ++cal_.observable_axes;
+    }
+    cov_b += std::max(floor_var - e.dot(cov_b * e), 0.0) * e * e.transpose();
   }
   // With the prior's information (a stored calibration; none beyond the weak prior for a
   // fresh calibrator, for which this changes nothing).
@@ -135,6 +205,7 @@ void MagCalibrator::solve() {
     cov_b = 0.5 * (cov_b + cov_b.transpose());
   }
   cal_.field_determined = cal_.observable_axes == 3;
+  cal_.field_referenced = reference_.has_value();
   cal_.hard_iron_uT = x.head<3>();
   cal_.hard_iron_cov = cov_b;
   cal_.field_norm_uT = F;

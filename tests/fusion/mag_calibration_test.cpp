@@ -170,6 +170,74 @@ TEST(MagCalibration, AStoredCalibrationKeepsItsSigmaWhileNewSamplesDoNotSpread) 
   EXPECT_LT(horizontal(restarted.calibration().hard_iron_uT - b, up).norm(), 1.0);
 }
 
+// The field's reference (the World Magnetic Model at the first fix, issue 11): the same
+// walker's turn about the vertical, but the expected norm and inclination known to 1 uT /
+// 1 deg. The vertical hard iron, which the circle cannot show, is now determined: the
+// tilt equation gives u.b = m.u - Z_up. Checked on the fit's own covariance (its inverse
+// is the Fisher information of samples + reference): sigma along up of a few uT instead
+// of the field-strength prior's 17, the error inside it, three observable axes, and a
+// device tilted away from the circle's axis keeps a usable heading.
+TEST(MagCalibration, AFieldReferenceMakesTheVerticalHardIronObservableWithoutTumbling) {
+  const Eigen::Vector3d b(35.0, -22.0, 48.0);
+  MagFieldReference ref;
+  ref.norm_uT = 48.5;
+  ref.inclination_rad = 64.0 * std::numbers::pi / 180.0;
+  ref.norm_sigma_uT = 1.0;
+  ref.inclination_sigma_rad = 1.0 * std::numbers::pi / 180.0;
+  const std::vector<Sample> samples = walk(b, 2.0 * std::numbers::pi, 2000, 3);
+  MagCalibrator with, without;
+  with.set_reference(ref);
+  for (const Sample& s : samples) {
+    with.add(s.m_B, s.up_B, 0.01);
+    without.add(s.m_B, s.up_B, 0.01);
+  }
+  ASSERT_TRUE(with.converged());
+  const MagCalibration& c = with.calibration();
+  EXPECT_TRUE(c.field_referenced);
+  EXPECT_FALSE(without.calibration().field_referenced);
+  const Eigen::Vector3d up = samples.front().up_B.normalized();
+  const Eigen::Vector3d e = c.hard_iron_uT - b;
+  const double sigma_up = std::sqrt(up.dot(c.hard_iron_cov * up));
+  EXPECT_LT(sigma_up, 3.0);                                               // determined ...
+  EXPECT_GT(std::sqrt(up.dot(without.calibration().hard_iron_cov * up)), 10.0);  // (not without)
+  EXPECT_LT(std::fabs(e.dot(up)), 3.0 * sigma_up) << c.hard_iron_uT.transpose();  // ... and right
+  EXPECT_LT(horizontal(e, up).norm(), 1.0);
+  EXPECT_LT(mahalanobis2(e, c.hard_iron_cov), 3.0 * 3.0 * 3.0);
+  EXPECT_EQ(c.observable_axes, 3);
+  EXPECT_EQ(without.calibration().observable_axes, 2);
+  EXPECT_NEAR(c.field_norm_uT, 48.5, 1.5);
+  // Tilted 30 deg away from the circle's axis the heading stays usable (without the
+  // reference it does not: the first test).
+  const Eigen::Vector3d tilted =
+      Eigen::AngleAxisd(0.5, up.unitOrthogonal()).toRotationMatrix() * up;
+  EXPECT_LT(with.heading_sigma(tilted), 0.1);
+  EXPECT_GT(without.heading_sigma(tilted), 0.2);
+}
+
+// A reference set after the samples (the first fix comes after the magnetometer's first
+// samples) is used for them too; one with a sigma of 0 or no norm is refused.
+TEST(MagCalibration, AReferenceSetLateAppliesToTheSamplesSoFarAndBadOnesAreRefused) {
+  const Eigen::Vector3d b(-12.0, 30.0, 5.0);
+  MagCalibrator cal;
+  const std::vector<Sample> samples = walk(b, 2.0 * std::numbers::pi, 1000, 6);
+  for (const Sample& s : samples) cal.add(s.m_B, s.up_B, 0.01);
+  const Eigen::Vector3d up = samples.front().up_B.normalized();
+  ASSERT_GT(std::sqrt(up.dot(cal.calibration().hard_iron_cov * up)), 10.0);
+  MagFieldReference bad;
+  bad.norm_uT = 48.5;
+  cal.set_reference(bad);  // sigmas 0
+  EXPECT_FALSE(cal.reference().has_value());
+  MagFieldReference ref = bad;
+  ref.inclination_rad = 64.0 * std::numbers::pi / 180.0;
+  ref.norm_sigma_uT = 1.0;
+  ref.inclination_sigma_rad = 0.0175;
+  cal.set_reference(ref);
+  ASSERT_TRUE(cal.reference().has_value());
+  const MagCalibration& c = cal.calibration();
+  EXPECT_LT(std::sqrt(up.dot(c.hard_iron_cov * up)), 3.0);
+  EXPECT_LT(std::fabs((c.hard_iron_uT - b).dot(up)), 3.0) << c.hard_iron_uT.transpose();
+}
+
 TEST(MagCalibration, GarbageIsNotUsed) {
   MagCalibrator cal;
   const double nan = std::numeric_limits<double>::quiet_NaN();

@@ -363,7 +363,8 @@ FusionTuning read_fusion(const YamlDoc& d, const YAML::Node& n) {
            } else if (key == "magnetometer") {
              d.each(v, "fusion.magnetometer",
                     {"enabled", "calibrate", "max_rate_hz", "heading_sigma_deg",
-                     "norm_tolerance", "inclination_tolerance_deg", "hard_iron_sigma_uT"},
+                     "norm_tolerance", "inclination_tolerance_deg", "hard_iron_sigma_uT",
+                     "field_from_model", "local_anomaly_uT", "local_anomaly_deg"},
                     [&](const std::string& k, const YAML::Node& x) {
                       const std::string w = "fusion.magnetometer." + k;
                       if (k == "enabled") t.mag_enabled = d.boolean(x, w);
@@ -378,6 +379,9 @@ FusionTuning read_fusion(const YamlDoc& d, const YAML::Node& n) {
                       if (k == "norm_tolerance") t.mag_norm_tolerance = d.positive(x, w);
                       if (k == "inclination_tolerance_deg")
                         t.mag_inclination_tolerance_deg = d.positive(x, w);
+                      if (k == "field_from_model") t.mag_field_from_model = d.boolean(x, w);
+                      if (k == "local_anomaly_uT") t.mag_local_anomaly_uT = d.positive(x, w);
+                      if (k == "local_anomaly_deg") t.mag_local_anomaly_deg = d.positive(x, w);
                     });
            } else if (key == "gnss") {
              d.each(v, "fusion.gnss",
@@ -463,6 +467,10 @@ void FusionTuning::apply(fusion::EstimatorConfig& c) const {
   if (mag_norm_tolerance) c.mag.norm_tolerance = *mag_norm_tolerance;
   if (mag_inclination_tolerance_deg)
     c.mag.inclination_tolerance_rad = *mag_inclination_tolerance_deg * kDeg;
+  if (mag_field_from_model) c.mag.field_from_model = *mag_field_from_model;
+  if (mag_local_anomaly_uT) c.mag.reference.anomaly_norm_sigma_uT = *mag_local_anomaly_uT;
+  if (mag_local_anomaly_deg)
+    c.mag.reference.anomaly_inclination_sigma_rad = *mag_local_anomaly_deg * kDeg;
   if (gnss_error_correlation_s) c.gnss.error_correlation_s = *gnss_error_correlation_s;
   if (gnss_velocity_sigma_mps) c.gnss.velocity_sigma_mps = *gnss_velocity_sigma_mps;
   if (gnss_use_velocity) c.gnss.use_velocity = *gnss_use_velocity;

@@ -181,6 +181,9 @@ nlohmann::ordered_json counters_json(const fusion::EstimatorCounters& c) {
           {"mag_after_yaw_reset", c.mag_after_yaw_reset},
           {"mag_uncalibrated", c.mag_uncalibrated},
           {"mag_calibration_samples", c.mag_calibration_samples},
+          {"mag_calibration_disturbed", c.mag_calibration_disturbed},
+          {"mag_disturbed_norm", c.mag_disturbed_norm},
+          {"mag_disturbed_inclination", c.mag_disturbed_inclination},
           {"gnss_position", upd(c.gnss_position)},
           {"gnss_velocity", upd(c.gnss_velocity)},
           {"mag_heading", upd(c.mag_heading)},
@@ -506,6 +509,14 @@ ReplayResult run_replay(const ReplayOptions& options) {
     j["filter_counters"] = counters_json(e->counters());
     j["mag_declination"] = {{"source", e->declination_source()},
                             {"deg", e->declination_rad() * 180.0 / M_PI}};
+    if (const auto& ref = e->field_reference())
+      j["mag_field_reference"] = {{"source", "wmm"},
+                                  {"norm_uT", ref->norm_uT},
+                                  {"norm_sigma_uT", ref->norm_sigma_uT},
+                                  {"inclination_deg", ref->inclination_rad * 180.0 / M_PI},
+                                  {"inclination_sigma_deg", ref->inclination_sigma_rad * 180.0 / M_PI}};
+    else
+      j["mag_field_reference"] = {{"source", "none"}};
     const fusion::MagCalibration& mc = e->mag_calibration();
     j["mag_calibration"] = {
         {"converged", mc.converged},
@@ -516,7 +527,9 @@ ReplayResult run_replay(const ReplayOptions& options) {
         {"field_norm_uT", mc.field_norm_uT},
         {"field_inclination_deg", mc.field_inclination_rad * 180.0 / M_PI},
         {"residual_rms_uT", mc.residual_rms_uT},
-        {"samples", mc.samples}};
+        {"samples", mc.samples},
+        {"observable_axes", mc.observable_axes},
+        {"field_referenced", mc.field_referenced}};
   } else {
     j["filter_initialised"] = false;
   }

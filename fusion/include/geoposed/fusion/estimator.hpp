@@ -21,6 +21,7 @@
 #include "geoposed/fusion/estimator_config.hpp"
 #include "geoposed/fusion/history.hpp"
 #include "geoposed/fusion/mag_calibration.hpp"
+#include "geoposed/fusion/mag_field_reference.hpp"
 #include "geoposed/fusion/pose_update.hpp"
 
 namespace geoposed::fusion {
@@ -56,6 +57,12 @@ struct EstimatorCounters {
   std::uint64_t reprocessed_steps = 0;
   std::uint64_t yaw_resets = 0;  ///< the filter's yaw replaced by the yaw GSF's
   std::uint64_t mag_after_yaw_reset = 0;  ///< not used: a yaw reset stopped the heading
+  /// Heading samples rejected as disturbed (mag_heading.rejected_precheck), by what was off:
+  /// the calibrated field norm, its inclination to the filter's gravity (both may be).
+  std::uint64_t mag_disturbed_norm = 0, mag_disturbed_inclination = 0;
+  /// Samples the online calibration did not use because they disagree with its
+  /// converged fit (a local disturbance).
+  std::uint64_t mag_calibration_disturbed = 0;
   UpdateCounters gnss_position, gnss_velocity, mag_heading, zupt, zero_rate, pose;
 };
 
@@ -135,6 +142,9 @@ class Estimator {
   /// "none" (0: no fix yet, and nothing else gave one).
   double declination_rad() const { return declination_for_mag(); }
   const char* declination_source() const;
+  /// The Earth field the magnetometer is checked against (the World Magnetic Model at the
+  /// first fix, MagTuning::field_from_model); empty before the first fix or when off.
+  const std::optional<MagFieldReference>& field_reference() const { return field_reference_; }
   /// The chi-square gate for `dof` at probability p (cached for dof 1..6).
   double gate(double probability, int dof) const;
   /// IMU samples the history holds (history_s at imu_rate_hz, with a margin): state_at()
@@ -146,6 +156,11 @@ class Estimator {
     MagHeadingMeasurement z;  ///< m_B calibrated
     double sigma_calibration_rad = 0.0;  ///< heading sigma from the calibration's uncertainty
     std::optional<double> ref_norm_uT, ref_incl_rad;  ///< disturbance-check reference
+    /// The model's reference instead (sigma-based check), with the calibration's b
+    /// covariance and residual RMS at the time of the sample.
+    std::optional<MagFieldReference> reference;
+    Eigen::Matrix3d calibration_cov = Eigen::Matrix3d::Zero();
+    double calibration_rms_uT = 0.0;
   };
   struct YawReset {
     /// The GSF's attitude at the reset time: the reset turns the filter's about W up by
@@ -162,6 +177,7 @@ class Estimator {
     // Latest outcomes (bookkeeping, updated by const re-processing paths).
     mutable Outcome out1 = Outcome::kNone;  // GNSS position / mag / pose
     mutable Outcome out2 = Outcome::kNone;  // GNSS velocity
+    mutable std::uint8_t disturbed = 0;     // mag: 1 norm, 2 inclination (latest)
   };
 
   void enqueue(Queued q);
@@ -207,6 +223,8 @@ class Estimator {
   std::optional<TimestampNs> last_mag_t_;
   std::optional<double> gnss_declination_rad_;
   std::optional<double> model_declination_rad_;  ///< the WMM's at the first fix
+  bool model_field_done_ = false;                ///< the WMM evaluated (first usable fix)
+  std::optional<MagFieldReference> field_reference_;  ///< its field, when used
   std::optional<double> field_norm_uT_, field_incl_rad_;
   const char* init_method_ = "";
   std::optional<YawResetEvent> last_yaw_reset_;

@@ -41,10 +41,20 @@ struct MagTuning {
   /// turns the heading by 10-20 deg adds 10-20% in the canyon-outage scenario.)
   double norm_tolerance = 0.08;
   double inclination_tolerance_rad = 0.14;  ///< ~8 deg
-  /// Reference field for the disturbance check; learned at automatic initialisation
-  /// when not given.
+  /// Reference field for the disturbance check when given (both override the model).
   std::optional<double> field_norm_uT;
   std::optional<double> field_inclination_rad;
+  /// The World Magnetic Model's field at the first fix as the reference
+  /// (mag_field_reference.hpp): the prior of the hard-iron fit's field norm and vertical
+  /// field, and the disturbance check's reference, with its sigmas (the model's and the
+  /// local-anomaly allowance, `reference`) instead of the tolerances above, which then
+  /// apply only before the first fix (against the fit's apparent field).
+  bool field_from_model = true;
+  MagFieldReferenceConfig reference;
+  /// With the model's reference: a sample is a disturbance when its calibrated norm or its
+  /// inclination (to the filter's gravity) is further from the reference than this many
+  /// sigmas of the reference, the calibration's uncertainty, its residual and the noise.
+  double disturbance_sigmas = 3.0;
   /// Use RMC's magnetic variation when the calibration has no declination.
   bool declination_from_gnss = true;
   /// Without either: the World Magnetic Model's declination (core/magnetic_model.hpp) at

@@ -35,6 +35,18 @@
 // with enough samples: the heading may be used once the horizontal components it needs
 // are known, before the vertical one is.
 //
+// The field's reference (set_reference, mag_field_reference.hpp: the World Magnetic Model's
+// norm F and inclination I where the filter is, with their sigmas): a prior on the
+// vertical field Z_up = -F sin I and on F^2 = k + |b|^2 (linearised at the current b,
+// Gauss-Newton), added to the samples' normal equations at each solve. With it the tilt
+// equation fixes b along the mean up (u.b = m.u - Z_up) without any rotation about a
+// horizontal axis: a walker's vertical hard iron becomes observable. Along an unspread
+// direction near the mean up the covariance is then floored at what the reference and
+// the samples' tilt sigma allow, (sigma_Z^2 + (F sigma_tilt)^2) / cos^2 (the tilt error
+// may be common to all samples, so it is not divided by their number), instead of the
+// field-strength range; where that is within min_spread_sigmas * sigma_uT the direction
+// counts as observable. Without a reference (no fix yet) the fit is as before.
+//
 // Soft iron is not estimated (a scale error of s between horizontal axes turns the
 // heading by up to ~s/2 rad); it goes into the heading noise.
 //
@@ -44,6 +56,8 @@
 #include <optional>
 
 #include <Eigen/Core>
+
+#include "geoposed/fusion/mag_field_reference.hpp"
 
 namespace geoposed::fusion {
 
@@ -61,6 +75,8 @@ struct MagCalibration {
   /// check at the tilts seen so far, not the true field).
   bool field_determined = false;
   bool converged = false;
+  /// The fit used a field reference (the World Magnetic Model at the first fix).
+  bool field_referenced = false;
 };
 
 struct MagCalibrationConfig {
@@ -86,6 +102,10 @@ class MagCalibrator {
   explicit MagCalibrator(const MagCalibrationConfig& config = {});
   /// Seeds the fit with a stored calibration (its covariance as the prior on b).
   void set_prior(const MagCalibration& c);
+  /// The Earth field expected here (module comment); kept across set_prior. Invalid
+  /// values (norm or a sigma not positive) are ignored.
+  void set_reference(const MagFieldReference& r);
+  const std::optional<MagFieldReference>& reference() const { return reference_; }
 
   /// A raw sample m_B [uT] and world up in B with its sigma [rad] (the filter's attitude;
   /// before the filter runs, the mean specific force with a large sigma). Returns true
@@ -93,6 +113,8 @@ class MagCalibrator {
   bool add(const Eigen::Vector3d& m_B, const Eigen::Vector3d& up_B, double tilt_sigma_rad);
 
   const MagCalibration& calibration() const { return cal_; }
+  /// The last add() refused its sample as a disturbance (beyond the converged fit's gate).
+  bool last_disturbed() const { return last_disturbed_; }
   bool converged() const { return cal_.converged; }
   /// Worst-case heading sigma from b's uncertainty normal to up_B [rad].
   double heading_sigma(const Eigen::Vector3d& up_B) const;
@@ -111,6 +133,9 @@ class MagCalibrator {
   int equations_ = 0;
   std::optional<Eigen::Vector3d> last_used_;
   Eigen::Vector3d up_sum_ = Eigen::Vector3d::Zero();
+  double tilt_var_sum_ = 0.0;  ///< of the used samples' tilt sigmas [rad^2]
+  std::optional<MagFieldReference> reference_;
+  bool last_disturbed_ = false;
   Eigen::Vector3d m_sum_ = Eigen::Vector3d::Zero();  ///< scatter of the used samples
   Eigen::Matrix3d mm_sum_ = Eigen::Matrix3d::Zero();
   /// The prior's covariance of b (a stored calibration, else prior_sigma_uT): the
