@@ -760,17 +760,22 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     const Eigen::Vector3d m_W = st.x.q_WB * m->z.m_B;
     const double norm = m_W.norm();
     const double incl = std::atan2(-m_W.z(), m_W.head<2>().norm());
-    bool norm_off = false, incl_off = false;
+    // Against the calibration fit's apparent field (or the configured one) within the
+    // tolerances, as before the first fix; from it on also the inclination against the
+    // model's field, within what the reference's sigma, the calibration's uncertainty and
+    // residual, the noise and the filter's tilt explain (MagTuning::disturbance_sigmas).
+    // (The norm is checked against the fit only: a soft-iron scale moves the calibrated
+    // norm off the model's, and the fit's radius has it.)
+    bool norm_off = m->ref_norm_uT && std::fabs(norm - *m->ref_norm_uT) >
+                                          config_.mag.norm_tolerance * *m->ref_norm_uT;
+    bool incl_off = m->ref_incl_rad &&
+                    std::fabs(incl - *m->ref_incl_rad) > config_.mag.inclination_tolerance_rad;
     if (m->reference) {
-      // Against the model's field: what the reference's sigma, the calibration's
-      // uncertainty and residual and the sensor noise explain (MagTuning::disturbance_sigmas).
       const MagFieldReference& ref = *m->reference;
       const Eigen::Vector3d c_hat = m->z.m_B / std::max(m->z.m_B.norm(), 1e-9);
       const double noise2 = config_.mag.noise.sigma_field_uT * config_.mag.noise.sigma_field_uT +
                             m->calibration_rms_uT * m->calibration_rms_uT;
-      const double var_norm = ref.norm_sigma_uT * ref.norm_sigma_uT +
-                              c_hat.dot(m->calibration_cov * c_hat) + noise2;
-      // The inclination: b's error normal to the field turns it, so does the tilt error.
+      // b's error normal to the field turns it, so does the tilt error.
       const double b_perp2 =
           std::max(m->calibration_cov.trace() - c_hat.dot(m->calibration_cov * c_hat), 0.0);
       const double tilt_var = std::max(
@@ -778,14 +783,9 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
       const double n2 = std::max(norm * norm, 1.0);
       const double var_incl = ref.inclination_sigma_rad * ref.inclination_sigma_rad + tilt_var +
                               (b_perp2 + noise2) / n2;
-      const double k = config_.mag.disturbance_sigmas;
-      norm_off = std::fabs(norm - ref.norm_uT) > k * std::sqrt(var_norm);
-      incl_off = std::fabs(incl - ref.inclination_rad) > k * std::sqrt(var_incl);
-    } else {
-      norm_off = m->ref_norm_uT &&
-                 std::fabs(norm - *m->ref_norm_uT) > config_.mag.norm_tolerance * *m->ref_norm_uT;
-      incl_off = m->ref_incl_rad &&
-                 std::fabs(incl - *m->ref_incl_rad) > config_.mag.inclination_tolerance_rad;
+      if (std::fabs(incl - ref.inclination_rad) >
+          config_.mag.disturbance_sigmas * std::sqrt(var_incl))
+        incl_off = true;
     }
     if (record) {
       const std::uint8_t now = (norm_off ? 1 : 0) | (incl_off ? 2 : 0);

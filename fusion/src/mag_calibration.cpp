@@ -26,6 +26,7 @@ void MagCalibrator::set_prior(const MagCalibration& c) {
   m_sum_.setZero();
   mm_sum_.setZero();
   prior_cov_ = c.hard_iron_cov;
+  prior_b_ = c.hard_iron_uT;
   const Eigen::Matrix3d W = c.hard_iron_cov.inverse();
   info_.topLeftCorner<3, 3>() = W;
   rhs_.head<3>() = W * c.hard_iron_uT;
@@ -97,24 +98,30 @@ namespace {
 using Vec5 = Eigen::Matrix<double, 5, 1>;
 using Mat5 = Eigen::Matrix<double, 5, 5>;
 
-/// The reference's prior on (F^2, Z_up) = (k + |b|^2, x_4), linearised at b0: its
-/// information G^T W G and right-hand side G^T W t (g(x) ~ G x - (|b0|^2, 0)).
-void reference_terms(const MagFieldReference& r, const Eigen::Vector3d& b0, Mat5& info,
+/// The reference's priors, linearised at x0 = (b0, k0, Z0): its information and
+/// right-hand side (g(x) ~ g(x0) + J (x - x0) = target).
+/// - the inclination, scale-free: Z + sin(I) sqrt(k + |b|^2) = 0, i.e. the fit's vertical
+///   field against its own sphere radius (a soft-iron scale changes both alike); sigma
+///   R cos(I) sigma_I;
+/// - the norm: k + |b|^2 = F^2, sigma 2 F hypot(sigma_F, scale_sigma F): the sensor's
+///   scale (soft iron) is unknown within scale_sigma, so the norm pins it only that far.
+void reference_terms(const MagFieldReference& r, double scale_sigma, const Vec5& x0, Mat5& info,
                      Vec5& rhs) {
   const double F = r.norm_uT, I = r.inclination_rad;
-  Eigen::Matrix2d J;  // d(F^2, Z_up) / d(F, I)
-  J << 2.0 * F, 0.0, -std::sin(I), -F * std::cos(I);
-  const Eigen::Matrix2d S =
-      Eigen::Vector2d(r.norm_sigma_uT * r.norm_sigma_uT,
-                      r.inclination_sigma_rad * r.inclination_sigma_rad).asDiagonal();
-  const Eigen::Matrix2d W = (J * S * J.transpose()).inverse();
-  Eigen::Matrix<double, 2, 5> G = Eigen::Matrix<double, 2, 5>::Zero();
-  G.block<1, 3>(0, 0) = 2.0 * b0.transpose();
-  G(0, 3) = 1.0;
-  G(1, 4) = 1.0;
-  const Eigen::Vector2d t(F * F + b0.squaredNorm(), r.vertical_up_uT());
-  info = G.transpose() * W * G;
-  rhs = G.transpose() * W * t;
+  const Eigen::Vector3d b0 = x0.head<3>();
+  const double R0 = std::sqrt(std::max(x0(3) + b0.squaredNorm(), 1.0));
+  // inclination
+  Vec5 Ji;
+  Ji << std::sin(I) * b0 / R0, std::sin(I) / (2.0 * R0), 1.0;
+  const double gi = x0(4) + std::sin(I) * R0;
+  const double si = std::max(R0 * std::cos(I) * r.inclination_sigma_rad, 1e-3);
+  // norm
+  Vec5 Jn;
+  Jn << 2.0 * b0, 1.0, 0.0;
+  const double sn = 2.0 * F * std::hypot(r.norm_sigma_uT, scale_sigma * F);
+  const double tn = F * F + b0.squaredNorm();
+  info = Ji * Ji.transpose() / (si * si) + Jn * Jn.transpose() / (sn * sn);
+  rhs = Ji * (Ji.dot(x0) - gi) / (si * si) + Jn * tn / (sn * sn);
 }
 
 }  // namespace
@@ -130,7 +137,7 @@ void MagCalibrator::solve() {
   if (reference_) {
     Vec5 ref_rhs;
     for (int it = 0; it < 5; ++it) {
-      reference_terms(*reference_, x.head<3>(), ref_info, ref_rhs);
+      reference_terms(*reference_, config_.scale_sigma, x, ref_info, ref_rhs);
       const Eigen::LDLT<Mat5> l(info_ + ref_info);
       if (l.info() != Eigen::Success) return;
       const Vec5 next = l.solve(rhs_ + ref_rhs);
@@ -139,7 +146,7 @@ void MagCalibrator::solve() {
       x = next;
       if (done) break;
     }
-    reference_terms(*reference_, x.head<3>(), ref_info, ref_rhs);
+    reference_terms(*reference_, config_.scale_sigma, x, ref_info, ref_rhs);
   }
   const double F2 = x(3) + x.head<3>().squaredNorm();
   if (!(F2 > 1.0)) return;
@@ -161,8 +168,8 @@ void MagCalibrator::solve() {
   if (ldlt_run.info() != Eigen::Success) return;
   const Mat5 cov = ldlt_run.solve(Mat5::Identity());
   Eigen::Matrix3d cov_b = 0.5 * (cov.topLeftCorner<3, 3>() + cov.topLeftCorner<3, 3>().transpose());
-  const double F = std::sqrt(F2);
-  const double incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
+  double F = std::sqrt(F2);
+  double incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
   // Directions the samples do not spread along (module comment): b's variance there is
   // what the field-strength prior allows for the vertical field given the horizontal one,
   // or, near the mean up and with a reference, what the reference and the tilt allow.
@@ -198,11 +205,52 @@ void MagCalibrator::solve() {
     cov_b += std::max(floor_var - e.dot(cov_b * e), 0.0) * e * e.transpose();
   }
   // With the prior's information (a stored calibration; none beyond the weak prior for a
-  // fresh calibrator, for which this changes nothing).
+  // fresh calibrator, for which this changes nothing). The mean is combined the same way
+  // as the covariance: this run's own estimate with its inflated covariance and the prior.
+  // (Solving the normal equations that hold both let the samples move b with their full,
+  // uninflated information along directions they do not determine, where the algebraic
+  // sphere fit is biased, while the covariance said they had none there.)
   if (stored_prior) {
-    const Eigen::Matrix3d info_b = cov_b.inverse() + prior_info - weak_info;
+    const Eigen::Matrix3d info_run_b = cov_b.inverse();
+    const Eigen::Matrix3d info_b = info_run_b + prior_info - weak_info;
     cov_b = info_b.inverse();
     cov_b = 0.5 * (cov_b + cov_b.transpose());
+    Vec5 rhs_run = rhs_;
+    rhs_run.head<3>() -= prior_info * prior_b_;
+    Mat5 A_run = info_run + ref_info;
+    Vec5 g_run = rhs_run;
+    if (reference_) {
+      Mat5 ri;
+      Vec5 rr;
+      reference_terms(*reference_, config_.scale_sigma, x, ri, rr);
+      g_run += rr;
+    }
+    const Eigen::LDLT<Mat5> l_run(A_run);
+    if (l_run.info() != Eigen::Success) return;
+    const Vec5 x_run = l_run.solve(g_run);
+    if (!x_run.allFinite()) return;
+    const Eigen::Vector3d b = cov_b * (info_run_b * x_run.head<3>() + prior_info * prior_b_);
+    // k and Z_up given that b (the conditional least squares of samples and reference).
+    Mat5 A = info_ + ref_info;
+    Vec5 g = rhs_;
+    if (reference_) {
+      Mat5 ri;
+      Vec5 rr;
+      Vec5 xb = x;
+      xb.head<3>() = b;
+      reference_terms(*reference_, config_.scale_sigma, xb, ri, rr);
+      A = info_ + ri;
+      g += rr;
+    }
+    const Eigen::Matrix2d A22 = A.bottomRightCorner<2, 2>();
+    const Eigen::Vector2d kz = A22.ldlt().solve(g.tail<2>() - A.bottomLeftCorner<2, 3>() * b);
+    if (!b.allFinite() || !kz.allFinite()) return;
+    x.head<3>() = b;
+    x.tail<2>() = kz;
+    const double F2c = x(3) + b.squaredNorm();
+    if (!(F2c > 1.0)) return;
+    F = std::sqrt(F2c);
+    incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
   }
   cal_.field_determined = cal_.observable_axes == 3;
   cal_.field_referenced = reference_.has_value();

@@ -205,7 +205,8 @@ TEST(MagCalibration, AFieldReferenceMakesTheVerticalHardIronObservableWithoutTum
   EXPECT_LT(mahalanobis2(e, c.hard_iron_cov), 3.0 * 3.0 * 3.0);
   EXPECT_EQ(c.observable_axes, 3);
   EXPECT_EQ(without.calibration().observable_axes, 2);
-  EXPECT_NEAR(c.field_norm_uT, 48.5, 1.5);
+  // The norm within the sensor scale the reference allows (MagCalibrationConfig::scale_sigma).
+  EXPECT_NEAR(c.field_norm_uT, 48.5, 0.1 * 48.5);
   // Tilted 30 deg away from the circle's axis the heading stays usable (without the
   // reference it does not: the first test).
   const Eigen::Vector3d tilted =

@@ -45,15 +45,14 @@ struct MagTuning {
   std::optional<double> field_norm_uT;
   std::optional<double> field_inclination_rad;
   /// The World Magnetic Model's field at the first fix as the reference
-  /// (mag_field_reference.hpp): the prior of the hard-iron fit's field norm and vertical
-  /// field, and the disturbance check's reference, with its sigmas (the model's and the
-  /// local-anomaly allowance, `reference`) instead of the tolerances above, which then
-  /// apply only before the first fix (against the fit's apparent field).
+  /// (mag_field_reference.hpp): the prior of the hard-iron fit's inclination and norm, and
+  /// a second disturbance check on the inclination, with its sigmas (the model's and the
+  /// local-anomaly allowance, `reference`).
   bool field_from_model = true;
   MagFieldReferenceConfig reference;
-  /// With the model's reference: a sample is a disturbance when its calibrated norm or its
-  /// inclination (to the filter's gravity) is further from the reference than this many
-  /// sigmas of the reference, the calibration's uncertainty, its residual and the noise.
+  /// With the model's reference, a sample is also a disturbance when its inclination (to
+  /// the filter's gravity) is further from the reference's than this many sigmas of the
+  /// reference, the calibration's uncertainty and residual, the noise and the tilt.
   double disturbance_sigmas = 3.0;
   /// Use RMC's magnetic variation when the calibration has no declination.
   bool declination_from_gnss = true;

@@ -36,9 +36,11 @@
 // are known, before the vertical one is.
 //
 // The field's reference (set_reference, mag_field_reference.hpp: the World Magnetic Model's
-// norm F and inclination I where the filter is, with their sigmas): a prior on the
-// vertical field Z_up = -F sin I and on F^2 = k + |b|^2 (linearised at the current b,
-// Gauss-Newton), added to the samples' normal equations at each solve. With it the tilt
+// norm F and inclination I where the filter is, with their sigmas): priors on the fit's
+// inclination, Z_up = -sin(I) |sphere radius| (scale-free: a soft-iron scale changes the
+// vertical field and the radius alike), and on its norm, F^2 = k + |b|^2 within the
+// reference's sigma and the unknown scale (scale_sigma), linearised at the current x
+// (Gauss-Newton), added to the samples' normal equations at each solve. With them the tilt
 // equation fixes b along the mean up (u.b = m.u - Z_up) without any rotation about a
 // horizontal axis: a walker's vertical hard iron becomes observable. Along an unspread
 // direction near the mean up the covariance is then floored at what the reference and
@@ -95,6 +97,9 @@ struct MagCalibrationConfig {
   /// Field-strength prior (the Earth's surface field): bounds b along a direction the
   /// samples do not determine.
   double field_min_uT = 22.0, field_max_uT = 67.0;
+  /// With a field reference: how far the sensor's scale (soft iron; raw parts 0-15 %) may
+  /// make the fit's sphere differ from the reference's norm (1 sigma, relative).
+  double scale_sigma = 0.1;
 };
 
 class MagCalibrator {
@@ -142,6 +147,7 @@ class MagCalibrator {
   /// observability check is about this run's samples; a stored prior is combined with
   /// its result as independent knowledge (it keeps what it knew).
   Eigen::Matrix3d prior_cov_ = Eigen::Matrix3d::Identity() * 1e4;
+  Eigen::Vector3d prior_b_ = Eigen::Vector3d::Zero();  ///< the prior's mean of b
   MagCalibration cal_;
 };
 
