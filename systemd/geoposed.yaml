@@ -61,6 +61,7 @@ calibration:
 #                  norm_tolerance: 0.08,          # disturbance check before the first fix
 #                  inclination_tolerance_deg: 8,  # (afterwards: the World Magnetic Model's field)
 #                  field_from_model: true,        # the WMM's field at the first fix as reference
+#                  field_prior: false,            # ... also as the hard-iron fit's prior
 #                  local_anomaly_uT: 1,           # what the WMM cannot know about the place
 #                  local_anomaly_deg: 1}          # (raise them at a known magnetic anomaly)
 #   gnss: {error_correlation_s: 40, velocity_sigma_mps: 0.3, use_velocity: true,

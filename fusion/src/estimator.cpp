@@ -309,7 +309,7 @@ void Estimator::check_yaw_reset() {
     mag_stopped_ = true;
     if (config_.mag.calibrate) {
       mag_cal_ = MagCalibrator(config_.mag.calibration);
-      if (field_reference_) mag_cal_.set_reference(*field_reference_);
+      if (field_reference_ && config_.mag.field_prior) mag_cal_.set_reference(*field_reference_);
     }
   }
   Queued q;
@@ -363,7 +363,7 @@ void Estimator::add_gnss(const GnssFix& fix) {
       model_declination_rad_ = field.declination_deg * (std::numbers::pi / 180.0);
     if (config_.mag.field_from_model && config_.mag.enabled) {
       field_reference_ = mag_field_reference(field, config_.mag.reference);
-      mag_cal_.set_reference(*field_reference_);
+      if (config_.mag.field_prior) mag_cal_.set_reference(*field_reference_);
     }
   }
   const GnssConversion conv = convert_gnss_fix(fix, config_.world, config_.gnss);
@@ -483,7 +483,7 @@ void Estimator::add_mag(const MagSample& m) {
     mm.ref_norm_uT = field_norm_uT_;
     mm.ref_incl_rad = field_incl_rad_;
   }
-  if (field_reference_) mm.reference = field_reference_;
+  if (field_reference_ && config_.mag.field_prior) mm.reference = field_reference_;
   if (config_.mag.field_norm_uT || config_.mag.field_inclination_rad) mm.reference.reset();
   if (config_.mag.field_norm_uT) mm.ref_norm_uT = config_.mag.field_norm_uT;
   if (config_.mag.field_inclination_rad) mm.ref_incl_rad = config_.mag.field_inclination_rad;

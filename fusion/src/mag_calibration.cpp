@@ -26,7 +26,6 @@ void MagCalibrator::set_prior(const MagCalibration& c) {
   m_sum_.setZero();
   mm_sum_.setZero();
   prior_cov_ = c.hard_iron_cov;
-  prior_b_ = c.hard_iron_uT;
   const Eigen::Matrix3d W = c.hard_iron_cov.inverse();
   info_.topLeftCorner<3, 3>() = W;
   rhs_.head<3>() = W * c.hard_iron_uT;
@@ -168,8 +167,8 @@ void MagCalibrator::solve() {
   if (ldlt_run.info() != Eigen::Success) return;
   const Mat5 cov = ldlt_run.solve(Mat5::Identity());
   Eigen::Matrix3d cov_b = 0.5 * (cov.topLeftCorner<3, 3>() + cov.topLeftCorner<3, 3>().transpose());
-  double F = std::sqrt(F2);
-  double incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
+  const double F = std::sqrt(F2);
+  const double incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
   // Directions the samples do not spread along (module comment): b's variance there is
   // what the field-strength prior allows for the vertical field given the horizontal one,
   // or, near the mean up and with a reference, what the reference and the tilt allow.
@@ -205,52 +204,11 @@ void MagCalibrator::solve() {
     cov_b += std::max(floor_var - e.dot(cov_b * e), 0.0) * e * e.transpose();
   }
   // With the prior's information (a stored calibration; none beyond the weak prior for a
-  // fresh calibrator, for which this changes nothing). The mean is combined the same way
-  // as the covariance: this run's own estimate with its inflated covariance and the prior.
-  // (Solving the normal equations that hold both let the samples move b with their full,
-  // uninflated information along directions they do not determine, where the algebraic
-  // sphere fit is biased, while the covariance said they had none there.)
+  // fresh calibrator, for which this changes nothing).
   if (stored_prior) {
-    const Eigen::Matrix3d info_run_b = cov_b.inverse();
-    const Eigen::Matrix3d info_b = info_run_b + prior_info - weak_info;
+    const Eigen::Matrix3d info_b = cov_b.inverse() + prior_info - weak_info;
     cov_b = info_b.inverse();
     cov_b = 0.5 * (cov_b + cov_b.transpose());
-    Vec5 rhs_run = rhs_;
-    rhs_run.head<3>() -= prior_info * prior_b_;
-    Mat5 A_run = info_run + ref_info;
-    Vec5 g_run = rhs_run;
-    if (reference_) {
-      Mat5 ri;
-      Vec5 rr;
-      reference_terms(*reference_, config_.scale_sigma, x, ri, rr);
-      g_run += rr;
-    }
-    const Eigen::LDLT<Mat5> l_run(A_run);
-    if (l_run.info() != Eigen::Success) return;
-    const Vec5 x_run = l_run.solve(g_run);
-    if (!x_run.allFinite()) return;
-    const Eigen::Vector3d b = cov_b * (info_run_b * x_run.head<3>() + prior_info * prior_b_);
-    // k and Z_up given that b (the conditional least squares of samples and reference).
-    Mat5 A = info_ + ref_info;
-    Vec5 g = rhs_;
-    if (reference_) {
-      Mat5 ri;
-      Vec5 rr;
-      Vec5 xb = x;
-      xb.head<3>() = b;
-      reference_terms(*reference_, config_.scale_sigma, xb, ri, rr);
-      A = info_ + ri;
-      g += rr;
-    }
-    const Eigen::Matrix2d A22 = A.bottomRightCorner<2, 2>();
-    const Eigen::Vector2d kz = A22.ldlt().solve(g.tail<2>() - A.bottomLeftCorner<2, 3>() * b);
-    if (!b.allFinite() || !kz.allFinite()) return;
-    x.head<3>() = b;
-    x.tail<2>() = kz;
-    const double F2c = x(3) + b.squaredNorm();
-    if (!(F2c > 1.0)) return;
-    F = std::sqrt(F2c);
-    incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
   }
   cal_.field_determined = cal_.observable_axes == 3;
   cal_.field_referenced = reference_.has_value();

@@ -158,7 +158,8 @@ origin: {latitude_deg: 47.07, longitude_deg: 15.44, height_m: 353.8}
 TEST(PipelineConfig, FusionTuningChangesOnlyTheKeysGiven) {
   const PipelineConfig c = parse_pipeline_config(R"(
 fusion:
-  magnetometer: {enabled: false, heading_sigma_deg: 6, norm_tolerance: 0.1, inclination_tolerance_deg: 5}
+  magnetometer: {enabled: false, heading_sigma_deg: 6, norm_tolerance: 0.1, inclination_tolerance_deg: 5,
+                 field_from_model: false, field_prior: true, local_anomaly_uT: 4, local_anomaly_deg: 3}
   gnss: {error_correlation_s: 0, sigma_scale: 1.5}
   init: {assume_forward: true, gsf_max_sigma_deg: 10}
   history_s: 3.5
@@ -174,6 +175,11 @@ fusion:
   EXPECT_EQ(e.gnss.sigma_scale, 1.5);
   EXPECT_EQ(e.mag.norm_tolerance, 0.1);
   EXPECT_NEAR(e.mag.inclination_tolerance_rad, 5.0 * std::numbers::pi / 180.0, 1e-12);
+  EXPECT_FALSE(e.mag.field_from_model);
+  EXPECT_TRUE(e.mag.field_prior);
+  EXPECT_EQ(e.mag.reference.anomaly_norm_sigma_uT, 4.0);
+  EXPECT_NEAR(e.mag.reference.anomaly_inclination_sigma_rad, 3.0 * std::numbers::pi / 180.0, 1e-12);
+  EXPECT_EQ(e.mag.reference.model_norm_sigma_uT, defaults.mag.reference.model_norm_sigma_uT);
   EXPECT_EQ(e.gnss.velocity_sigma_mps, defaults.gnss.velocity_sigma_mps);
   EXPECT_TRUE(e.init.assume_forward);
   EXPECT_NEAR(e.init.gsf_max_sigma_rad, 10.0 * std::numbers::pi / 180.0, 1e-12);
@@ -184,6 +190,8 @@ fusion:
   expect_error("fusion:\n  gnss:\n    error_correlation_s: -1\n", 3,
                "fusion.gnss.error_correlation_s: must be >= 0");
   expect_error("fusion:\n  zupt: {enabled: maybe}\n", 2, "fusion.zupt.enabled");
+  expect_error("fusion:\n  magnetometer: {local_anomaly_uT: -1}\n", 2,
+               "fusion.magnetometer.local_anomaly_uT");
   expect_error("fusion:\n  gnss: {sigma_scale: 0}\n", 2, "fusion.gnss.sigma_scale");
   expect_error("fusion:\n  kalman: 1\n", 2, "fusion.kalman: unknown key");
 }

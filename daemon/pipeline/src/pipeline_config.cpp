@@ -364,7 +364,7 @@ FusionTuning read_fusion(const YamlDoc& d, const YAML::Node& n) {
              d.each(v, "fusion.magnetometer",
                     {"enabled", "calibrate", "max_rate_hz", "heading_sigma_deg",
                      "norm_tolerance", "inclination_tolerance_deg", "hard_iron_sigma_uT",
-                     "field_from_model", "local_anomaly_uT", "local_anomaly_deg"},
+                     "field_from_model", "field_prior", "local_anomaly_uT", "local_anomaly_deg"},
                     [&](const std::string& k, const YAML::Node& x) {
                       const std::string w = "fusion.magnetometer." + k;
                       if (k == "enabled") t.mag_enabled = d.boolean(x, w);
@@ -380,6 +380,7 @@ FusionTuning read_fusion(const YamlDoc& d, const YAML::Node& n) {
                       if (k == "inclination_tolerance_deg")
                         t.mag_inclination_tolerance_deg = d.positive(x, w);
                       if (k == "field_from_model") t.mag_field_from_model = d.boolean(x, w);
+                      if (k == "field_prior") t.mag_field_prior = d.boolean(x, w);
                       if (k == "local_anomaly_uT") t.mag_local_anomaly_uT = d.positive(x, w);
                       if (k == "local_anomaly_deg") t.mag_local_anomaly_deg = d.positive(x, w);
                     });
@@ -468,6 +469,7 @@ void FusionTuning::apply(fusion::EstimatorConfig& c) const {
   if (mag_inclination_tolerance_deg)
     c.mag.inclination_tolerance_rad = *mag_inclination_tolerance_deg * kDeg;
   if (mag_field_from_model) c.mag.field_from_model = *mag_field_from_model;
+  if (mag_field_prior) c.mag.field_prior = *mag_field_prior;
   if (mag_local_anomaly_uT) c.mag.reference.anomaly_norm_sigma_uT = *mag_local_anomaly_uT;
   if (mag_local_anomaly_deg)
     c.mag.reference.anomaly_inclination_sigma_rad = *mag_local_anomaly_deg * kDeg;

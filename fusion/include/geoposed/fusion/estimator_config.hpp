@@ -45,10 +45,19 @@ struct MagTuning {
   std::optional<double> field_norm_uT;
   std::optional<double> field_inclination_rad;
   /// The World Magnetic Model's field at the first fix as the reference
-  /// (mag_field_reference.hpp): the prior of the hard-iron fit's inclination and norm, and
-  /// a second disturbance check on the inclination, with its sigmas (the model's and the
-  /// local-anomaly allowance, `reference`).
+  /// (mag_field_reference.hpp), with its sigmas (the model's and the local-anomaly
+  /// allowance, `reference`): evaluated and reported (field_reference(), summary.json),
+  /// and used as below with field_prior.
   bool field_from_model = true;
+  /// Use the reference: as the prior of the online hard-iron fit's inclination and norm
+  /// (the vertical hard iron of a device turned only about the vertical becomes
+  /// observable) and in a second disturbance check on the inclination. Off by default:
+  /// measured on held-out seeds 31-40 it did not improve the bench (canyon-outage: the
+  /// declared sensor's fit became right, which ended the rejections main's wrong fit made
+  /// by accident, and facade disturbances reached the heading, yaw 2.6 -> 3.7 deg;
+  /// square-walk car: 10 -> 7 of 10 runs with a pose); docs/BENCHMARKS.md, "Issue 11 after
+  /// session 10". Configuration `fusion.magnetometer.field_prior`.
+  bool field_prior = false;
   MagFieldReferenceConfig reference;
   /// With the model's reference, a sample is also a disturbance when its inclination (to
   /// the filter's gravity) is further from the reference's than this many sigmas of the

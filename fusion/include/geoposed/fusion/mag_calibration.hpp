@@ -147,7 +147,6 @@ class MagCalibrator {
   /// observability check is about this run's samples; a stored prior is combined with
   /// its result as independent knowledge (it keeps what it knew).
   Eigen::Matrix3d prior_cov_ = Eigen::Matrix3d::Identity() * 1e4;
-  Eigen::Vector3d prior_b_ = Eigen::Vector3d::Zero();  ///< the prior's mean of b
   MagCalibration cal_;
 };
 

@@ -84,7 +84,7 @@ struct DevicesConfig {
 /// keys given change anything.
 ///   fusion:
 ///     magnetometer: {enabled: BOOL, max_rate_hz: F, heading_sigma_deg: F, field_from_model: BOOL,
-///                    local_anomaly_uT: F, local_anomaly_deg: F, ...}
+///                    field_prior: BOOL, local_anomaly_uT: F, local_anomaly_deg: F, ...}
 ///     gnss: {error_correlation_s: F, velocity_sigma_mps: F, use_velocity: BOOL}
 ///     zupt: {enabled: BOOL}
 ///     init: {assume_forward: BOOL, gsf_max_sigma_deg: F}
@@ -93,7 +93,7 @@ struct FusionTuning {
   std::optional<bool> mag_enabled, mag_calibrate;
   std::optional<double> mag_max_rate_hz, mag_heading_sigma_deg;
   std::optional<double> mag_norm_tolerance, mag_inclination_tolerance_deg;
-  std::optional<bool> mag_field_from_model;
+  std::optional<bool> mag_field_from_model, mag_field_prior;
   std::optional<double> mag_local_anomaly_uT, mag_local_anomaly_deg;
   std::optional<double> gnss_error_correlation_s, gnss_velocity_sigma_mps;
   std::optional<bool> gnss_use_velocity;
