@@ -149,8 +149,11 @@ void MagCalibrator::solve() {
   }
   const double F2 = x(3) + x.head<3>().squaredNorm();
   if (!(F2 > 1.0)) return;
-  // The samples' residual at x (x minimises it only without a reference).
-  const double chi2 = std::max(yy_ - 2.0 * x.dot(rhs_) + x.dot(info_ * x), 0.0);
+  // The samples' residual at x (x minimises it only without a reference; without one the
+  // shorter form, so that a fit without a reference is bit for bit the earlier one).
+  const double chi2 = reference_
+                          ? std::max(yy_ - 2.0 * x.dot(rhs_) + x.dot(info_ * x), 0.0)
+                          : std::max(yy_ - x.dot(rhs_), 0.0);
   const int dof = equations_ - 5;
   const double scale = dof > 0 ? std::max(1.0, chi2 / dof) : 1.0;
   // b's covariance from this run's samples (the fit's information without the prior's on
@@ -163,9 +166,10 @@ void MagCalibrator::solve() {
   const Eigen::Matrix3d weak_info = Eigen::Matrix3d::Identity() / weak_var;
   Mat5 info_run = info_;
   if (stored_prior) info_run.topLeftCorner<3, 3>() += weak_info - prior_info;
-  const Eigen::LDLT<Mat5> ldlt_run(info_run / scale + ref_info);
+  const Eigen::LDLT<Mat5> ldlt_run(reference_ ? Mat5(info_run / scale + ref_info) : info_run);
   if (ldlt_run.info() != Eigen::Success) return;
-  const Mat5 cov = ldlt_run.solve(Mat5::Identity());
+  const Mat5 cov = reference_ ? Mat5(ldlt_run.solve(Mat5::Identity()))
+                              : Mat5(ldlt_run.solve(Mat5::Identity()) * scale);
   Eigen::Matrix3d cov_b = 0.5 * (cov.topLeftCorner<3, 3>() + cov.topLeftCorner<3, 3>().transpose());
   const double F = std::sqrt(F2);
   const double incl = std::asin(std::clamp(-x(4) / F, -1.0, 1.0));
