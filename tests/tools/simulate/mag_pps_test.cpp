@@ -6,7 +6,6 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
-#include <vector>
 
 #include "geoposed/simulate/mag_model.hpp"
 #include "geoposed/simulate/simulator.hpp"
@@ -48,39 +47,6 @@ TEST(MagModel, SomeFacadesDisturbTheFieldNearby) {
   }
   EXPECT_GT(disturbed, 3);
   EXPECT_GT(near, 3.0);  // uT, within half a metre of a disturbed facade
-}
-
-// The default (calibrated) sensor's residual hard iron is drawn per seed: its norm is the
-// documented 0.71 uT, its direction the seed's. With one fixed residual every seed of a
-// scenario walked the same route with the same heading error (square-walk: the filter's
-// yaw -1.3 deg on the first leg on every seed, issue 11 session 10). A scenario that sets
-// hard_iron_uT gets exactly that, whatever the seed.
-TEST(MagModel, TheDefaultSensorsResidualHardIronIsDrawnPerSeed) {
-  const double norm = MagConfig{}.hard_iron_uT.norm();
-  std::vector<Eigen::Vector3d> drawn;
-  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
-    SimulateOptions o;
-    o.seed = seed;
-    const Simulator sim(testing::smoke(), o);
-    drawn.push_back(sim.scenario().mag0.hard_iron_uT);
-    EXPECT_NEAR(drawn.back().norm(), norm, 1e-12);
-    // The same seed, the same sensor.
-    EXPECT_EQ(Simulator(testing::smoke(), o).scenario().mag0.hard_iron_uT, drawn.back());
-  }
-  // Directions differ (and each axis takes both signs over the seeds).
-  for (std::size_t i = 1; i < drawn.size(); ++i) EXPECT_GT((drawn[i] - drawn[0]).norm(), 0.05);
-  for (int axis = 0; axis < 3; ++axis) {
-    int positive = 0;
-    for (const Eigen::Vector3d& b : drawn) positive += b[axis] > 0 ? 1 : 0;
-    EXPECT_GT(positive, 0);
-    EXPECT_LT(positive, 8);
-  }
-  Scenario fixed = testing::smoke();
-  fixed.mag0.hard_iron_uT = Eigen::Vector3d(3, -4, 5);
-  fixed.mag0.hard_iron_from_seed = false;
-  SimulateOptions o;
-  o.seed = 5;
-  EXPECT_EQ(Simulator(fixed, o).scenario().mag0.hard_iron_uT, Eigen::Vector3d(3, -4, 5));
 }
 
 TEST(Pps, EdgesMarkWholeUtcSecondsOnTheHostClock) {

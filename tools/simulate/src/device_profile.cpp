@@ -226,7 +226,6 @@ DeviceDraw draw_device(const DeviceProfile& p, std::uint64_t seed, double durati
 void apply_device(const DeviceDraw& d, Scenario& s) {
   MagConfig& m = s.mag0;
   m.hard_iron_uT = d.hard_iron_uT;
-  m.hard_iron_from_seed = false;  // the profile's draw
   m.declared_hard_iron_sigma_uT = d.declared_hard_iron_sigma_uT;
   m.soft_iron = d.soft_iron;
   m.noise_uT = d.mag_noise_uT;

@@ -443,10 +443,7 @@ void read_mag(const Reader& r, const YAML::Node& n, MagConfig& m) {
   r.get(n, p, "declination_deg", m.declination_deg);
   r.get(n, p, "inclination_deg", m.inclination_deg);
   r.get(n, p, "intensity_uT", m.intensity_uT);
-  if (n["hard_iron_uT"]) {
-    m.declared_hard_iron_sigma_uT.reset();  // raw unless declared
-    m.hard_iron_from_seed = false;          // exactly the scenario's
-  }
+  if (n["hard_iron_uT"]) m.declared_hard_iron_sigma_uT.reset();  // raw unless declared
   r.get(n, p, "hard_iron_uT", m.hard_iron_uT);
   if (n["hard_iron_sigma_uT"]) {
     double v = 0.0;

@@ -30,14 +30,6 @@ Simulator::Simulator(Scenario scenario, SimulateOptions options)
     device_ = draw_device(find_device_profile(options_.profile), options_.seed, duration_s_);
     apply_device(*device_, scenario_);
   }
-  if (scenario_.mag0.hard_iron_from_seed) {
-    // The default calibrated residual: its norm, a direction drawn from the seed (MagConfig).
-    Rng rng(options_.seed, "mag0.residual");
-    Eigen::Vector3d dir(rng.normal(), rng.normal(), rng.normal());
-    if (dir.norm() < 1e-9) dir = Eigen::Vector3d::UnitX();
-    scenario_.mag0.hard_iron_uT = dir.normalized() * scenario_.mag0.hard_iron_uT.norm();
-    scenario_.mag0.hard_iron_from_seed = false;
-  }
   scene_ = std::make_unique<Scene>(build_scene(scenario_.scene));
   trajectory_ = build_trajectory(scenario_.trajectory, -1.0, duration_s_ + 3.0, options_.seed);
   enu_ = std::make_unique<EnuFrame>(scenario_.origin);

@@ -40,13 +40,6 @@ struct MagConfig {
   /// raw sensor's offset (street-drive: a car's, tens of uT) defeats the heading update:
   /// see docs/fusion.md.
   Eigen::Vector3d hard_iron_uT = Eigen::Vector3d(0.5, -0.3, 0.4);
-  /// The default sensor is one of a population of calibrated sensors: its residual keeps
-  /// the norm of hard_iron_uT (0.71 uT) and points in a direction drawn from the seed
-  /// (stream "mag0.residual"), so that seeds do not all repeat one sensor's heading error
-  /// (measured: the fixed (0.5, -0.3, 0.4) turned the filter's yaw on square-walk's first
-  /// leg by -1.3 deg on every seed, docs/BENCHMARKS.md "Issue 11 after session 10").
-  /// A scenario or device profile that sets hard_iron_uT gets exactly that (false).
-  bool hard_iron_from_seed = true;
   /// What the session declares about its calibration (session.yaml
   /// `mag0.hard_iron_sigma_uT`): the default sensor is a calibrated one and says so (1 uT);
   /// a scenario that sets hard_iron_uT without this key (a raw sensor) declares nothing,
