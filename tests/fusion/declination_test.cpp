@@ -85,5 +85,45 @@ TEST(Declination, TheReceiversVariationAndTheCalibrationOverrideTheModel) {
   EXPECT_EQ(none.declination_rad(), 0.0);
 }
 
+// The same first fix gives the magnetometer's reference field (issue 11 session 10): the
+// model's norm and inclination there, with the model's sigma and the local-anomaly
+// allowance combined; reported whether or not it is used (field_prior), not without a
+// magnetometer or with field_from_model off.
+TEST(FieldReference, IsTheWorldMagneticModelsFieldAtTheFirstFixWithItsSigmas) {
+  GnssFix f = fix_at(kGraz);
+  f.utc_unix_ns = 1797595200LL * 1'000'000'000LL;  // 2026-12-18T12:00Z
+  const MagneticElements wmm =
+      MagneticFieldModel::wmm2025().field(kGraz, decimal_year_of_unix_ns(*f.utc_unix_ns));
+  Estimator est(config_at_graz());
+  EXPECT_FALSE(est.field_reference().has_value());
+  est.add_gnss(f);
+  ASSERT_TRUE(est.field_reference().has_value());
+  const MagFieldReference r = *est.field_reference();  // a copy: compared after the next fix
+  EXPECT_NEAR(r.norm_uT, wmm.total_intensity_nT * 1e-3, 1e-9);
+  EXPECT_NEAR(r.norm_uT, 48.8, 0.1);  // `geoposed magnetic 47.070714 15.438129 353 --date 2026-12-18`
+  EXPECT_NEAR(r.inclination_rad / kDeg, wmm.inclination_deg, 1e-9);
+  const MagFieldReferenceConfig sig;
+  EXPECT_NEAR(r.norm_sigma_uT, std::hypot(sig.model_norm_sigma_uT, sig.anomaly_norm_sigma_uT), 1e-12);
+  EXPECT_NEAR(r.inclination_sigma_rad,
+              std::hypot(sig.model_inclination_sigma_rad, sig.anomaly_inclination_sigma_rad), 1e-12);
+  EXPECT_NEAR(r.vertical_up_uT(), -r.norm_uT * std::sin(r.inclination_rad), 1e-12);
+  // Taken once: a later fix elsewhere does not move it.
+  est.add_gnss(fix_at({-33.9, 18.4, 0.0}));
+  EXPECT_EQ(est.field_reference()->norm_uT, r.norm_uT);
+  EXPECT_EQ(est.field_reference()->inclination_rad, r.inclination_rad);
+
+  EstimatorConfig off = config_at_graz();
+  off.mag.field_from_model = false;
+  Estimator without(off);
+  without.add_gnss(f);
+  EXPECT_FALSE(without.field_reference().has_value());
+  EXPECT_STREQ(without.declination_source(), "wmm");  // the declination does not depend on it
+  EstimatorConfig no_mag = config_at_graz();
+  no_mag.mag.enabled = false;
+  Estimator blind(no_mag);
+  blind.add_gnss(f);
+  EXPECT_FALSE(blind.field_reference().has_value());
+}
+
 }  // namespace
 }  // namespace geoposed::fusion
