@@ -41,10 +41,28 @@ struct MagTuning {
   /// turns the heading by 10-20 deg adds 10-20% in the canyon-outage scenario.)
   double norm_tolerance = 0.08;
   double inclination_tolerance_rad = 0.14;  ///< ~8 deg
-  /// Reference field for the disturbance check; learned at automatic initialisation
-  /// when not given.
+  /// Reference field for the disturbance check when given (both override the model).
   std::optional<double> field_norm_uT;
   std::optional<double> field_inclination_rad;
+  /// The World Magnetic Model's field at the first fix as the reference
+  /// (mag_field_reference.hpp), with its sigmas (the model's and the local-anomaly
+  /// allowance, `reference`): evaluated and reported (field_reference(), summary.json),
+  /// and used as below with field_prior.
+  bool field_from_model = true;
+  /// Use the reference: as the prior of the online hard-iron fit's inclination and norm
+  /// (the vertical hard iron of a device turned only about the vertical becomes
+  /// observable) and in a second disturbance check on the inclination. Off by default:
+  /// measured on held-out seeds 31-40 it did not improve the bench (canyon-outage: the
+  /// declared sensor's fit became right, which ended the rejections main's wrong fit made
+  /// by accident, and facade disturbances reached the heading, yaw 2.6 -> 3.7 deg;
+  /// square-walk car: 10 -> 7 of 10 runs with a pose); docs/BENCHMARKS.md, "Issue 11 after
+  /// session 10". Configuration `fusion.magnetometer.field_prior`.
+  bool field_prior = false;
+  MagFieldReferenceConfig reference;
+  /// With the model's reference, a sample is also a disturbance when its inclination (to
+  /// the filter's gravity) is further from the reference's than this many sigmas of the
+  /// reference, the calibration's uncertainty and residual, the noise and the tilt.
+  double disturbance_sigmas = 3.0;
   /// Use RMC's magnetic variation when the calibration has no declination.
   bool declination_from_gnss = true;
   /// Without either: the World Magnetic Model's declination (core/magnetic_model.hpp) at
