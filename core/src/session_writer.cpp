@@ -7,6 +7,7 @@
 #include <cstring>
 #include <optional>
 
+#include "geoposed/core/camchain.hpp"
 #include "geoposed/core/error.hpp"
 
 namespace geoposed {
@@ -49,16 +50,8 @@ std::string session_yaml(const SessionMetadata& m) {
                      m.origin->latitude_deg, m.origin->longitude_deg, m.origin->height_m);
   const SessionCalibration& c = m.calibration;
   if (c.cam0) {
-    const CameraCalibration& k = *c.cam0;
-    y += fmt::format("cam0:\n  camera_model: {}\n  intrinsics: [{}, {}, {}, {}]\n", k.camera_model,
-                     k.fu, k.fv, k.pu, k.pv);
-    y += fmt::format("  distortion_model: {}\n  distortion_coeffs: [{}]\n",
-                     to_string(k.distortion_model), fmt::join(k.distortion_coeffs, ", "));
-    y += fmt::format("  resolution: [{}, {}]\n  T_cam_imu:\n", k.width, k.height);
-    const Eigen::Matrix4d T = k.T_cam_imu.matrix();
-    for (int r = 0; r < 4; ++r)
-      y += fmt::format("    - [{}, {}, {}, {}]\n", T(r, 0), T(r, 1), T(r, 2), T(r, 3));
-    y += fmt::format("  timeshift_cam_imu: {}\n  rate_hz: {}\n", k.timeshift_cam_imu_s, k.rate_hz);
+    y += "cam0:\n" + kalibr_camera_fields(*c.cam0);
+    y += fmt::format("  rate_hz: {}\n", c.cam0->rate_hz);
   }
   if (c.imu0) {
     const ImuNoiseModel& n = *c.imu0;

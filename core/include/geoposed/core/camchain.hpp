@@ -15,4 +15,9 @@ namespace geoposed {
 /// first, each line as a YAML comment.
 std::string camchain_yaml(const CameraCalibration& cam0, const std::string& comment = "");
 
+/// The Kalibr camera fields that camchain.yaml and session.yaml both write under `cam0:`
+/// (camera_model .. timeshift_cam_imu), each line indented by two spaces; the caller adds
+/// the file's own keys (camchain: cam_overlaps, rostopic; session.yaml: rate_hz).
+std::string kalibr_camera_fields(const CameraCalibration& cam);
+
 }  // namespace geoposed
