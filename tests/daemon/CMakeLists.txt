@@ -12,8 +12,6 @@ add_subdirectory(service)
 # `geoposed calibrate camera` on OpenCV's sample views (opencv-doc), its camchain read back.
 geoposed_test(calibrate_cli_tests SOURCES calibrate_cli_test.cpp
   LIBS geoposed::app geoposed::core nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
-target_compile_definitions(calibrate_cli_tests PRIVATE
-  GEOPOSED_OPENCV_SAMPLES_DIR="/usr/share/doc/opencv-doc/examples/data")
 
 # daemon/recorder: SessionRecorder's flush cadence, image order, origin and write errors.
 geoposed_test(recorder_tests SOURCES session_recorder_test.cpp

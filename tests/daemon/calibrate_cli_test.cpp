@@ -11,6 +11,7 @@
 
 #include "geoposed/app/configuration.hpp"
 #include "geoposed/core/session.hpp"
+#include "opencv_samples.hpp"
 #include "run.hpp"
 #include "temp_dir.hpp"
 
@@ -24,14 +25,9 @@ using testing::run;
 using testing::TempDir;
 using testing::write_file;
 
-const fs::path kSamples = GEOPOSED_OPENCV_SAMPLES_DIR;
-
 std::vector<std::string> opencv_left_views() {
   std::vector<std::string> files;
-  for (int i = 1; i <= 14; ++i) {
-    const fs::path p = kSamples / fmt::format("left{:02}.jpg", i);
-    if (fs::exists(p)) files.push_back(p.string());
-  }
+  for (const fs::path& p : testing::opencv_left_views()) files.push_back(p.string());
   return files;
 }
 
@@ -52,8 +48,8 @@ void write_blank_pgm(const fs::path& file) {
 
 TEST(CalibrateCameraCli, OpenCvSampleViewsGiveACamchainThatTheReadersReadBack) {
   const auto images = opencv_left_views();
-  if (images.empty())
-    GTEST_SKIP() << kSamples << " has no left01..left14.jpg: install opencv-doc (scripts/setup)";
+  ASSERT_FALSE(images.empty()) << testing::kOpenCvSamplesDir
+                               << " has no left01..left14.jpg: scripts/setup installs opencv-doc";
   TempDir dir;
   const fs::path out = dir / "camchain.yaml";
   const auto r = run(command(images, {"--board", "9x6", "--square", "0.025", "--out", out.string()}));

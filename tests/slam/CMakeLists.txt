@@ -34,5 +34,3 @@ geoposed_test(slam_vision_only_tests SOURCES vision_only_test.cpp
 # slam-calib: CheckerboardCalibrator on OpenCV's sample views (opencv-doc) and rendered boards.
 geoposed_test(slam_calib_tests SOURCES checkerboard_calibrator_test.cpp
   LIBS geoposed::calib opencv_imgcodecs opencv_imgproc opencv_calib3d fmt::fmt)
-target_compile_definitions(slam_calib_tests PRIVATE
-  GEOPOSED_OPENCV_SAMPLES_DIR="/usr/share/doc/opencv-doc/examples/data")

@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "checkerboard_render.hpp"
+#include "opencv_samples.hpp"
 
 namespace geoposed::slam {
 namespace {
@@ -18,18 +19,6 @@ namespace {
 namespace fs = std::filesystem;
 using testing::CheckerboardRenderer;
 using testing::TrueCamera;
-
-const fs::path kSamples = GEOPOSED_OPENCV_SAMPLES_DIR;
-
-/// OpenCV's left01.jpg .. left14.jpg (there is no left10.jpg): 13 views of a 9x6 board.
-std::vector<fs::path> opencv_left_views() {
-  std::vector<fs::path> files;
-  for (int i = 1; i <= 14; ++i) {
-    const fs::path p = kSamples / fmt::format("left{:02}.jpg", i);
-    if (fs::exists(p)) files.push_back(p);
-  }
-  return files;
-}
 
 TEST(CheckerboardCalibrator, ParsesBoardSizesAndModels) {
   EXPECT_EQ(parse_board_size("9x6"), std::make_pair(9, 6));
@@ -45,9 +34,9 @@ TEST(CheckerboardCalibrator, ParsesBoardSizesAndModels) {
 }
 
 TEST(CheckerboardCalibrator, OpenCvSampleViews) {
-  const auto files = opencv_left_views();
-  if (files.empty())
-    GTEST_SKIP() << kSamples << " has no left01..left14.jpg: install opencv-doc (scripts/setup)";
+  const auto files = testing::opencv_left_views();
+  ASSERT_FALSE(files.empty()) << testing::kOpenCvSamplesDir
+                               << " has no left01..left14.jpg: scripts/setup installs opencv-doc";
   ASSERT_EQ(files.size(), 13u);
   CheckerboardCalibrator cal({9, 6, 0.025}, LensModel::kPinholeRadTan);
   for (const auto& f : files) EXPECT_TRUE(cal.add_view(f.filename().string(), cv::imread(f.string(), cv::IMREAD_GRAYSCALE))) << f;
