@@ -13,6 +13,7 @@
 #include "geoposed/core/session_reader.hpp"
 #include "geoposed/core/tum.hpp"
 #include "geoposed/pipeline/fusion_stage.hpp"
+#include "geoposed/pipeline/point_cloud_ply.hpp"
 #include "geoposed/slam/refiner.hpp"
 
 namespace geoposed::pipeline {
@@ -23,8 +24,6 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// A fix without a covariance (no GST, no DOPs): as SlamStage assumes, 5 m per axis.
-constexpr double kDefaultGnssSigmaM = 5.0;
 constexpr std::uint64_t kSkipsReported = 5;
 
 /// The filter's outputs the refiner needs: each posed frame and each fix with a position.
@@ -44,27 +43,10 @@ class PriorCollector : public PoseSink {
   }
   void on_gnss_fix(const GnssFix& fix, const std::optional<Eigen::Vector3d>& p_W) override {
     if (!p_W) return;
-    slam::SlamGnssFix f;
-    f.t_ns = fix.t_ns;
-    f.p_W_antenna = *p_W;
-    f.cov_W = fix.cov_enu ? *fix.cov_enu
-                          : Eigen::Matrix3d(Eigen::Matrix3d::Identity() * kDefaultGnssSigmaM *
-                                            kDefaultGnssSigmaM);
-    fixes.push_back(f);
+    fixes.push_back(slam::SlamGnssFix::with_covariance_or_default(fix.t_ns, *p_W, fix.cov_enu));
   }
   void on_unposed_frame(const CameraFrame&, TimestampNs) override { ++unposed_frames; }
 };
-
-void write_ply(const std::filesystem::path& file, const std::vector<Eigen::Vector3d>& points) {
-  std::ofstream out(file, std::ios::binary);
-  out << "ply\nformat ascii 1.0\ncomment geoposed refine: adjusted points p_W (W = ENU at the "
-         "origin, m)\n"
-      << "element vertex " << points.size() << "\nproperty double x\nproperty double y\n"
-      << "property double z\nend_header\n";
-  for (const Eigen::Vector3d& p : points) out << fmt::format("{:.6f} {:.6f} {:.6f}\n", p.x(), p.y(), p.z());
-  out.close();
-  if (!out) throw InputError(file, "write failed");
-}
 
 void write_covariance(const std::filesystem::path& file,
                       const std::vector<slam::RefinedFrame>& frames) {
@@ -191,7 +173,8 @@ RefineSummary run_refine(const RefineOptions& options) {
   write_tum(options.out / "reference.tum", poses,
             "geoposed refine: camera T_W_C per registered frame, bundle-adjusted (W = ENU at "
             "the origin)");
-  write_ply(options.out / "points.ply", result.points);
+  write_point_cloud_ply(options.out / "points.ply", result.points,
+                        "geoposed refine: adjusted points p_W (W = ENU at the origin, m)");
   write_covariance(options.out / "covariance.csv", result.frames);
 
   const double wall_s = seconds_since(wall_start);

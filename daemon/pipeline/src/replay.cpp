@@ -15,6 +15,7 @@
 #include "geoposed/core/tum.hpp"
 #include "geoposed/pipeline/bounded_queue.hpp"
 #include "geoposed/pipeline/fanout_sink.hpp"
+#include "geoposed/pipeline/point_cloud_ply.hpp"
 #include "geoposed/pipeline/pacer.hpp"
 #include "geoposed/pipeline/replay_outputs.hpp"
 #include "geoposed/pipeline/slam_feedback.hpp"
@@ -146,18 +147,6 @@ class SlamFeed : public PoseSink {
  private:
   std::function<void(SlamInput)> deliver_;
 };
-
-/// map.ply: the map points in W as an ASCII PLY point cloud (fixed notation, mm and below:
-/// byte-identical for identical maps).
-void write_ply(const std::filesystem::path& file, const std::vector<Eigen::Vector3d>& points) {
-  std::ofstream out(file, std::ios::binary);
-  out << "ply\nformat ascii 1.0\ncomment geoposed SLAM map points p_W (W = ENU at the origin, m)\n"
-      << "element vertex " << points.size() << "\nproperty double x\nproperty double y\n"
-      << "property double z\nend_header\n";
-  for (const Eigen::Vector3d& p : points) out << fmt::format("{:.6f} {:.6f} {:.6f}\n", p.x(), p.y(), p.z());
-  out.close();
-  if (!out) throw InputError(file, "write failed");
-}
 
 nlohmann::ordered_json counters_json(const fusion::EstimatorCounters& c) {
   const auto upd = [](const fusion::UpdateCounters& u) {
@@ -548,7 +537,8 @@ ReplayResult run_replay(const ReplayOptions& options) {
       write_tum(*options.out / "keyframes.tum", keyframes,
                 "geoposed keyframes: T_W_C (W = ENU at the origin), final (after the global "
                 "bundle adjustment)");
-      write_ply(*options.out / "map.ply", slam->map_points());
+      write_point_cloud_ply(*options.out / "map.ply", slam->map_points(),
+                            "geoposed SLAM map points p_W (W = ENU at the origin, m)");
     } else {
       write_tum(*options.out / "keyframes.tum", {}, "geoposed keyframes: T_W_C; none: SLAM " + slam_note);
     }

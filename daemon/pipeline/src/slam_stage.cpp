@@ -17,8 +17,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 /// Skipped images named one by one per reason (all are counted).
 constexpr std::uint64_t kSkipsReported = 10;
-/// The antenna position sigma [m] of a fix without a covariance.
-constexpr double kDefaultGnssSigmaM = 5.0;
 
 slam::VisualSlamConfig slam_config(bool vision_only_start) {
   slam::VisualSlamConfig c;
@@ -128,13 +126,7 @@ struct SlamStage::Impl {
 
   void on_gnss(const SlamGnssInput& in) {
     ++stats.gnss_fixes;
-    slam::SlamGnssFix fix;
-    fix.t_ns = in.t_ns;
-    fix.p_W_antenna = in.p_W_antenna;
-    fix.cov_W = in.cov_W ? *in.cov_W
-                         : Eigen::Matrix3d(Eigen::Matrix3d::Identity() * kDefaultGnssSigmaM *
-                                           kDefaultGnssSigmaM);
-    slam.add_gnss(fix);
+    slam.add_gnss(slam::SlamGnssFix::with_covariance_or_default(in.t_ns, in.p_W_antenna, in.cov_W));
   }
 };
 

@@ -85,6 +85,19 @@ struct SlamGnssFix {
   TimestampNs t_ns = 0;
   Eigen::Vector3d p_W_antenna = Eigen::Vector3d::Zero();
   Eigen::Matrix3d cov_W = Eigen::Matrix3d::Identity();
+
+  /// The antenna sigma [m] per axis assumed for a fix whose receiver gives no covariance
+  /// (no GST, no DOPs).
+  static constexpr double kUnknownSigmaM = 5.0;
+  /// A fix with the receiver's covariance where it has one, else kUnknownSigmaM^2 I.
+  static SlamGnssFix with_covariance_or_default(TimestampNs t_ns,
+                                                const Eigen::Vector3d& p_W_antenna,
+                                                const std::optional<Eigen::Matrix3d>& cov_W) {
+    return SlamGnssFix{t_ns, p_W_antenna,
+                       cov_W ? *cov_W
+                             : Eigen::Matrix3d(Eigen::Matrix3d::Identity() * kUnknownSigmaM *
+                                               kUnknownSigmaM)};
+  }
 };
 
 /// Wall time spent per part [s] (for summary.json; not part of the results).
