@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/un.h>
+#include <unistd.h>
 
 #include <condition_variable>
 #include <ctime>
@@ -18,6 +19,7 @@
 
 #include "child.hpp"
 #include "fault_rig.hpp"
+#include "socket_wait.hpp"
 #include "geoposed/client.hpp"
 #include "geoposed/proto/framing.hpp"
 
@@ -141,12 +143,6 @@ class Watcher {
   std::thread thread_;
 };
 
-bool wait_for_file(const fs::path& p, int timeout_ms) {
-  for (int i = 0; i < timeout_ms / 20 && !fs::exists(p); ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  return fs::exists(p);
-}
-
 /// Waits up to timeout_ms for `text` in the child's stderr after position `from`.
 bool wait_for_log(Child& c, const std::string& text, int timeout_ms, std::size_t from = 0) {
   for (int i = 0; i < timeout_ms / 20; ++i) {
@@ -206,7 +202,7 @@ class FaultProcess : public ::testing::Test {
   void start() {
     server_.emplace(std::vector<std::string>{GEOPOSED_BINARY, "run", "--config",
                                              (rig_.dir() / "geoposed.yaml").string()});
-    ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server_->err();
+    ASSERT_TRUE(testing::wait_for_listening(rig_.socket(), 15000)) << server_->err();
     rig_.start();
     watcher_.emplace(rig_.socket());
     ASSERT_TRUE(watcher_->wait(Watcher::poses_after(0, 20), 15000))
@@ -468,7 +464,7 @@ TEST_F(FaultProcess, HostileClientsDoNotDisturbAWellBehavedOne) {
 // to take effect in the daemon's log timestamps (wall clock).
 TEST_F(FaultProcess, AHostClockStepChangesNothingOnTheMonotonicClock) {
   const char* lib = "/usr/lib/x86_64-linux-gnu/faketime/libfaketimeMT.so.1";
-  if (!fs::exists(lib)) GTEST_SKIP() << lib << " missing: scripts/setup installs libfaketime";
+  ASSERT_TRUE(fs::exists(lib)) << lib << " missing: scripts/setup installs libfaketime";
   const fs::path offset = rig_.dir() / "faketime";
   write_file(offset, "+0\n");
   server_.emplace(std::vector<std::string>{GEOPOSED_BINARY, "run", "--config",
@@ -476,7 +472,7 @@ TEST_F(FaultProcess, AHostClockStepChangesNothingOnTheMonotonicClock) {
                   std::vector<std::string>{std::string("LD_PRELOAD=") + lib,
                                            "FAKETIME_TIMESTAMP_FILE=" + offset.string(),
                                            "FAKETIME_NO_CACHE=1", "DONT_FAKE_MONOTONIC=1"});
-  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server_->err();
+  ASSERT_TRUE(testing::wait_for_listening(rig_.socket(), 15000)) << server_->err();
   rig_.start();
   watcher_.emplace(rig_.socket());
   ASSERT_TRUE(watcher_->wait(Watcher::poses_after(0, 20), 15000)) << server_->err();

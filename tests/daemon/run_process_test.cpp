@@ -27,6 +27,7 @@
 #include <thread>
 
 #include "child.hpp"
+#include "socket_wait.hpp"
 #include "geoposed/core/session.hpp"
 #include "live_rig.hpp"
 #include "notify_listener.hpp"
@@ -48,14 +49,6 @@ class RunProcess : public ::testing::Test {
   }
   LiveRig rig_;
 };
-
-bool wait_for_file(const fs::path& p, int timeout_ms) {
-  for (int i = 0; i < timeout_ms / 20; ++i) {
-    if (fs::exists(p)) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return fs::exists(p);
-}
 
 /// Plays the rig's devices on a thread for as long as it lives (stopped and joined at the
 /// end of the test, whichever way it ends).
@@ -80,7 +73,7 @@ TEST_F(RunProcess, LiveDevicesToClientsReloadAndCleanStop) {
   ASSERT_TRUE(notify.ok());
   Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()},
                {"NOTIFY_SOCKET=" + (rig_.dir() / "notify.sock").string()});
-  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();  // generous: loaded CI
+  ASSERT_TRUE(testing::wait_for_listening(rig_.socket(), 15000)) << server.err();  // generous: loaded CI
   const PlayingRig playing(rig_);
 
   Child client({GEOPOSECTL_BINARY, "--socket", rig_.socket(), "watch", "--json", "--gnss"});
@@ -194,7 +187,7 @@ TEST_F(RunProcess, SigusrIsIgnoredAndSigquitStopsWithTheCleanup) {
   // Signals that used to kill the service without its cleanup (socket left behind).
   write_file(rig_.dir() / "geoposed.yaml", rig_.config("info"));
   Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()});
-  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();
+  ASSERT_TRUE(testing::wait_for_listening(rig_.socket(), 15000)) << server.err();
   const PlayingRig playing(rig_);
   for (const auto& [sig, name] : {std::pair{SIGUSR1, "SIGUSR1"}, std::pair{SIGUSR2, "SIGUSR2"}}) {
     ASSERT_EQ(::kill(server.pid(), sig), 0);
@@ -233,7 +226,7 @@ TEST_F(RunProcess, AForeignStoredCalibrationIsNamedIgnoredAndShownInTheStatus) {
   write_file(file, foreign);
   Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()},
                {"STATE_DIRECTORY=" + file.parent_path().string()});
-  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();
+  ASSERT_TRUE(testing::wait_for_listening(rig_.socket(), 15000)) << server.err();
   const PlayingRig playing(rig_);
   json calibration;
   for (int i = 0; i < 500 && calibration.is_null(); ++i) {  // up to ~10 s of status requests
@@ -278,7 +271,7 @@ TEST_F(RunProcess, AMissingCameraIsRetriedWhileTheServiceRuns) {
   config.replace(config.find("devices:\n"), 9, "devices:\n  cam0: " + camera.string() + "\n");
   write_file(rig_.dir() / "geoposed.yaml", config);
   Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()});
-  ASSERT_TRUE(wait_for_file(rig_.socket(), 15000)) << server.err();
+  ASSERT_TRUE(testing::wait_for_listening(rig_.socket(), 15000)) << server.err();
   const PlayingRig playing(rig_);
   json st;
   for (int i = 0; i < 500; ++i) {  // up to ~10 s of status requests, until the IMU has a rate

@@ -5,10 +5,10 @@
 
 namespace geoposed::pipeline {
 namespace {
-/// Real-time use: an epoch ends 100 ms after its last sentence rather than when the next
-/// epoch begins (up to a whole GNSS period later), unless configured otherwise.
+/// Real-time use: an epoch ends kPipelineIdleCompleteNs after its last sentence, unless
+/// configured otherwise.
 drivers::nmea::EpochAssemblerConfig with_idle_completion(drivers::nmea::EpochAssemblerConfig c) {
-  if (!c.idle_complete_ns) c.idle_complete_ns = 100'000'000;
+  if (!c.idle_complete_ns) c.idle_complete_ns = drivers::nmea::kPipelineIdleCompleteNs;
   return c;
 }
 

@@ -41,7 +41,7 @@ StreamId stream_of(const Sample& sample) {
 namespace {
 drivers::nmea::EpochAssemblerConfig origin_assembler_config() {
   drivers::nmea::EpochAssemblerConfig c;
-  c.idle_complete_ns = 100'000'000;  // as the fusion stage completes epochs
+  c.idle_complete_ns = drivers::nmea::kPipelineIdleCompleteNs;  // as the fusion stage
   return c;
 }
 }  // namespace

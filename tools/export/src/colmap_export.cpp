@@ -94,10 +94,10 @@ ColmapExportResult export_colmap(const fs::path& session, const fs::path& dir) {
     throw InputError(session, "no cam0 stream: no images to export");
   const CameraCalibration cam = *layout.metadata.calibration.cam0;
 
-  // The fixes as replay makes them (the drivers' EpochAssembler, epochs completed 100 ms
-  // after their last sentence on the samples' host times).
+  // The fixes as replay makes them (the drivers' EpochAssembler, epochs completed
+  // kPipelineIdleCompleteNs after their last sentence on the samples' host times).
   drivers::nmea::EpochAssemblerConfig config;
-  config.idle_complete_ns = 100'000'000;
+  config.idle_complete_ns = drivers::nmea::kPipelineIdleCompleteNs;
   drivers::nmea::EpochAssembler assembler(config);
   std::vector<GnssFix> fixes;
   std::vector<CameraFrame> frames;

@@ -45,6 +45,11 @@
 
 namespace geoposed::drivers::nmea {
 
+/// How long after its last sentence the pipeline (replay, run, record, export) completes
+/// an epoch: 100 ms, rather than when the next epoch begins (up to a whole GNSS period
+/// later). One value, so that every consumer of a session makes the same fixes.
+inline constexpr DurationNs kPipelineIdleCompleteNs = 100'000'000;
+
 struct EpochAssemblerConfig {
   ParserConfig parser;
   std::optional<SentenceType> end_of_epoch;
