@@ -11,6 +11,7 @@ add_library(geoposed_pipeline
   src/slam_stage.cpp
   src/slam_feedback.cpp
   src/point_cloud_ply.cpp
+  src/fusion_trace.cpp
   src/refine.cpp  # geoposed refine: the filter's priors, then slam::Refiner
 )
 add_library(geoposed::pipeline ALIAS geoposed_pipeline)

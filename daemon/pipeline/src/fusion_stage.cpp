@@ -151,6 +151,7 @@ void FusionStage::on_fix(const GnssFix& fix) {
   sink_.on_gnss_fix(fix, p_W);
   if (!estimator_) return;
   estimator_->add_gnss(fix);
+  if (config_.on_fix_trace) config_.on_fix_trace(fix, *estimator_);
   // A fix older than the yaw's alignment (by its latency) gets the position estimate:
   // its state still has the unaligned yaw.
   if (fix.has_position() && estimator_->orientation_valid_at(fix.t_ns)) {

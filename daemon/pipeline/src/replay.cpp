@@ -15,6 +15,7 @@
 #include "geoposed/core/tum.hpp"
 #include "geoposed/pipeline/bounded_queue.hpp"
 #include "geoposed/pipeline/fanout_sink.hpp"
+#include "geoposed/pipeline/fusion_trace.hpp"
 #include "geoposed/pipeline/point_cloud_ply.hpp"
 #include "geoposed/pipeline/pacer.hpp"
 #include "geoposed/pipeline/replay_outputs.hpp"
@@ -223,6 +224,13 @@ ReplayResult run_replay(const ReplayOptions& options) {
   config.tune = options.tune;
   config.pose_at_imu = options.pose_at_imu;
   config.pose_rate_hz = options.pose_rate_hz;
+  std::optional<FusionTrace> trace;
+  if (options.fusion_trace) {
+    trace.emplace(*options.fusion_trace);
+    config.on_fix_trace = [&trace](const GnssFix& fix, const fusion::Estimator& e) {
+      trace->add(fix, e);
+    };
+  }
 
   // SLAM, unless --no-slam or the session cannot have it (no usable cam0: said why).
   SlamFanout slam_fanout;
@@ -391,6 +399,7 @@ ReplayResult run_replay(const ReplayOptions& options) {
   result.session_duration_s = source.duration_s();
 
   double write_s = 0;  // what is left at the end (the rows are written during fusion)
+  if (trace) trace->finish();
   if (outputs) {
     const auto t0 = Clock::now();
     outputs->finish();

@@ -36,6 +36,7 @@ struct ReplayArgs {
   std::string socket;
   std::string gpsd;
   std::string latency_trace;
+  std::string fusion_trace;
   unsigned wait_clients = 0;
   double linger_s = 0;
   double pose_rate_hz = 0;
@@ -95,6 +96,7 @@ int run_replay_command(const ReplayArgs& a) {
   o.sequential = a.sequential;
   o.pose_at_imu = a.imu_poses;
   o.pose_rate_hz = a.pose_rate_hz;
+  if (!a.fusion_trace.empty()) o.fusion_trace = a.fusion_trace;
   if (!(a.linger_s >= 0)) {
     std::cerr << "geoposed replay: --linger: expected seconds >= 0\n";
     return 2;
@@ -256,6 +258,10 @@ void register_replay(CLI::App& app, int& exit_code) {
   cmd->add_option("--linger", args->linger_s,
                   "With --socket/--gpsd: after the replay, keep serving until every client "
                   "has disconnected, for at most S seconds");
+  cmd->add_option("--fusion-trace", args->fusion_trace,
+                  "Write FILE (CSV, one row per GNSS fix): the filter's yaw and sigma, the "
+                  "yaw GSF's, the magnetometer calibration's state and the yaw resets "
+                  "(for tuning; docs/fusion.md)");
   cmd->add_option("--latency-trace", args->latency_trace,
                   "Write FILE (CSV t_ns,enqueued_ns,pose_ns, CLOCK_MONOTONIC): when each "
                   "IMU sample entered the pipeline and when its pose was handed to the "

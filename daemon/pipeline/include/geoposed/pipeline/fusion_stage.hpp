@@ -80,6 +80,9 @@ struct FusionStageConfig {
   /// IMU sample at or after each multiple of 1/rate. Gives rows where there are neither
   /// camera frames nor GNSS fixes (an outage without images), e.g. for `bench`.
   double pose_rate_hz = 0;
+  /// Called after each completed GNSS fix was given to the estimator (replay's
+  /// --fusion-trace: the yaw sources side by side). Not called before the origin is known.
+  std::function<void(const GnssFix&, const fusion::Estimator&)> on_fix_trace;
 };
 
 /// How late an output can reach the sink: every row of one kind (filter poses, camera

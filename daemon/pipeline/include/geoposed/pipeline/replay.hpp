@@ -51,6 +51,8 @@ struct ReplayOptions {
   std::size_t slam_queue_capacity = 64;  ///< frames and fixes waiting for SLAM
   bool pose_at_imu = false;            ///< FusionStageConfig::pose_at_imu
   double pose_rate_hz = 0;             ///< FusionStageConfig::pose_rate_hz
+  /// --fusion-trace: a FusionTrace row per GNSS fix written here (none: off).
+  std::optional<std::filesystem::path> fusion_trace;
   /// Called on the reader thread with each sample just before it enters the queue (after
   /// pacing): where a live driver would hand it over. For latency tracing; must be cheap.
   std::function<void(const Sample&)> on_enqueue;
