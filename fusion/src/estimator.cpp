@@ -73,14 +73,33 @@ constexpr double kMovingTiltSigmaFactor = 3.0;
 /// on a turn the horizontal accelerations mis-rotated by a large yaw error still go into
 /// the tilt and biases beyond what the linearised covariance says (found: keeping their
 /// covariance at the alignment left 20-23 deg of yaw error on the GSF test circle).
+///
+/// `keep_others` (the magnetometer's alignment of an unaligned start): only the yaw is
+/// replaced and decorrelated; tilt, velocity, biases and position keep their covariance.
+/// The held yaw was projected out of every update (FilterAux::yaw_held) and the heading
+/// that aligns is an absolute one; loosening the biases there (as for the GSF) made a car
+/// with GGA only (no GNSS velocity) re-learn its accelerometer bias from heavily
+/// de-weighted positions: 4 m/s of velocity error, its ZUPTs gated, 250 m off (street-drive
+/// raw-iio tuning seed 7).
 void reset_yaw(FilterState& st, const Eigen::Quaterniond& q_target, double sigma_rad,
-               const YawResetTuning& c, const InitialSigmas& init, bool alignment) {
+               const YawResetTuning& c, const InitialSigmas& init, bool alignment,
+               bool keep_others = false) {
   const double d = yaw_between(q_target, st.x.q_WB);
   const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
   st.x.q_WB = (Eigen::AngleAxisd(d, Eigen::Vector3d::UnitZ()) * st.x.q_WB).normalized();
   const Eigen::Matrix3d Pi = Eigen::Matrix3d::Identity() - u * u.transpose();
   const Eigen::Matrix3d M = Pi * Eigen::AngleAxisd(-d, u).toRotationMatrix();
   (void)alignment;  // the same covariance treatment (below)
+  if (keep_others) {
+    // Orientation error in the new body frame: the tilt part carried over (rotated), the
+    // yaw part (along u) replaced; the cross terms keep only their tilt part.
+    ErrorCovariance G = ErrorCovariance::Identity();
+    G.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) = M;
+    st.P = (G * st.P * G.transpose()).eval();
+    st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) += sigma_rad * sigma_rad * u * u.transpose();
+    symmetrize(st.P);
+    return;
+  }
   // The world-frame tilt error is unchanged by the rotation about W's up, so the current
   // tilt covariance in the new body frame is Pi Rot(-d u) P_theta Rot(-d u)^T Pi.
   const Eigen::Matrix3d P_tilt =
@@ -320,8 +339,8 @@ void Estimator::check_yaw_reset() {
 
 void Estimator::check_yaw_alignment() {
   // An unaligned start (InitializerConfig::start_unaligned, FilterAux::yaw_held): aligned
-  // once a source knows the yaw: the calibrated magnetometer (its heading updates bring the
-  // filter's yaw sigma below the GSF's threshold; apply()) or the GSF, once confident: its
+  // once a source knows the yaw: the calibrated magnetometer (its first usable heading
+  // resets the yaw to its own; apply()) or the GSF, once confident: its
   // yaw replaces the filter's, as a reset that is no failure and not counted.
   const bool via_start = init_method_ == std::string_view("static-unaligned") ||
                          init_method_ == std::string_view("static-unaligned+mag");
@@ -806,13 +825,27 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
       set_outcome(q.out1, Outcome::kNumerics, counters_.mag_heading, record);
       return;
     }
+    if (aux.yaw_held) {
+      // The first calibrated heading of an unaligned start aligns it as the GSF does, by a
+      // reset to the heading's yaw (with its sigma), not by an EKF update: the held yaw
+      // may be anything up to 180 deg off, and a linearised update that large moved the
+      // velocity and biases along their correlations with the yaw (square-walk raw-iio
+      // tuning seed 6: a 180 deg alignment, then 3 m/s of velocity error, GNSS velocities
+      // gated out and the position 46 m off with the yaw right).
+      const double r = lin->r(0);  // measured minus predicted azimuth (clockwise)
+      const Eigen::Quaterniond q_target =
+          (Eigen::AngleAxisd(-r, Eigen::Vector3d::UnitZ()) * st.x.q_WB).normalized();
+      reset_yaw(st, q_target, std::sqrt(lin->R(0, 0)), config_.yaw_reset, config_.init.sigmas,
+                true, true);
+      aux.yaw_held = false;
+      set_outcome(q.out1, Outcome::kAccepted, counters_.mag_heading, record);
+      return;
+    }
     const ErrorCovariance Pi = mag_gain_projection(st.x);
     set_outcome(
         q.out1,
         to_outcome(ekf_update(st.x, st.P, *lin, gate_mag_, config_.mag.yaw_only ? &Pi : nullptr)),
         counters_.mag_heading, record);
-    if (aux.yaw_held && std::sqrt(std::max(yaw_variance(st), 0.0)) < config_.init.gsf_max_sigma_rad)
-      aux.yaw_held = false;  // aligned by the calibrated heading
     return;
   }
   if (const auto* y = std::get_if<YawReset>(&q.m)) {

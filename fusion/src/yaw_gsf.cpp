@@ -43,12 +43,12 @@ void YawGsf::add_imu(const ImuSample& s) {
 // gyro only while it lasts). (PX4's smooth de-weighting by |f| against g per sample,
 // ahrsCalcAccelGain, was tried: on the 1 Hz GSF test circle the per-sample noise of |f|
 // took the estimator's yaw from 4.9 to 9-12 deg off.)
-Eigen::Vector3d YawGsf::tilt_corrected_rate(const Eigen::Quaterniond& q_WB,
-                                            const Eigen::Vector2d* v_EN, const ImuSample& s) const {
-  Eigen::Vector3d w = s.w_B;
+YawGsf::TiltCorrection YawGsf::tilt_correction(const Eigen::Quaterniond& q_WB,
+                                               const Eigen::Vector2d* v_EN,
+                                               const ImuSample& s) const {
   const double f = s.a_B.norm();
   const double g = config_.gravity_mps2;
-  if (!(f > 0.5 * g && f < 1.5 * g)) return w;
+  if (!(f > 0.5 * g && f < 1.5 * g)) return {};
   // The GNSS acceleration less the centripetal part the correction models (|w_z| |v|,
   // perpendicular to the velocity): the longitudinal acceleration it cannot model.
   const double w_z = (q_WB * s.w_B).z();
@@ -61,14 +61,38 @@ Eigen::Vector3d YawGsf::tilt_corrected_rate(const Eigen::Quaterniond& q_WB,
   // tilt by its bias (measured: a walker without a rest period, its bank de-weighted by
   // the gait's GNSS accelerations, reset a right magnetometer yaw).
   const double gain = config_.tilt_gain_per_s * (b_g_.isZero() ? 1.0 : k_a * k_a);
-  if (!(gain > 0.0)) return w;
+  if (!(gain > 0.0)) return {};
   Eigen::Vector3d f_W = config_.gravity_mps2 * Eigen::Vector3d::UnitZ();
   if (v_EN) {
     f_W.x() -= w_z * v_EN->y();
     f_W.y() += w_z * v_EN->x();
   }
   const Eigen::Vector3d up_B = q_WB.conjugate() * f_W.normalized();
-  return w + gain * (s.a_B / f).cross(up_B);
+  return {(s.a_B / f).cross(up_B), gain};
+}
+
+double YawGsf::turn_gate() const {
+  if (!(config_.tilt_bias_turn_limit_rad_s > 0.0)) return 1.0;
+  const double a =
+      1.0 - std::min(std::fabs(turn_rate_lp_) / config_.tilt_bias_turn_limit_rad_s, 1.0);
+  return a * a;
+}
+
+Eigen::Vector3d YawGsf::tilt_corrected_rate(const Eigen::Quaterniond& q_WB,
+                                            const Eigen::Vector2d* v_EN, const ImuSample& s,
+                                            double dt, Eigen::Vector3d& b_tilt) const {
+  const TiltCorrection c = tilt_correction(q_WB, v_EN, s);
+  const Eigen::Vector3d w = s.w_B - b_tilt + c.gain * c.e;
+  if (config_.tilt_gain_per_s > 0.0 && config_.tilt_bias_gain_per_s2 > 0.0 && c.gain > 0.0)
+    b_tilt -= config_.tilt_bias_gain_per_s2 * (c.gain / config_.tilt_gain_per_s) * turn_gate() *
+              dt * c.e;
+  return w;
+}
+
+void YawGsf::propagate_tilt(const ImuSample& s, double dt) {
+  const double alpha = std::min(dt / std::max(config_.tilt_bias_turn_tau_s, 1e-3), 1.0);
+  turn_rate_lp_ += alpha * ((q_t_ * (s.w_B - b_tilt_)).z() - turn_rate_lp_);
+  q_t_ = (q_t_ * quat_exp(tilt_corrected_rate(q_t_, nullptr, s, dt, b_tilt_) * dt)).normalized();
 }
 
 void YawGsf::propagate(const ImuSample& raw) {
@@ -80,27 +104,32 @@ void YawGsf::propagate(const ImuSample& raw) {
   const double dt = last_t_ ? to_seconds(s.t_ns - *last_t_) : 0.0;
   last_t_ = s.t_ns;
   if (!(dt > 0.0) || dt > 0.5) return;
-  if (!started_) {  // tilt only, yaw arbitrary
-    q_t_ = (q_t_ * quat_exp(tilt_corrected_rate(q_t_, nullptr, s) * dt)).normalized();
-    return;
-  }
+  propagate_tilt(s, dt);
+  if (!started_) return;  // tilt only, yaw arbitrary
   // Each model carries its own attitude (PX4 does the same): the centripetal term of the
   // tilt correction depends on the model's yaw, and a shared tilt would couple a wrong
   // yaw back into every model.
   const double qa = config_.accel_noise_mps2 * config_.accel_noise_mps2 * dt;
   const double qy = config_.yaw_noise_rad_s * config_.yaw_noise_rad_s * dt;
+  const bool with_bias = config_.yaw_rate_bias_sigma_rad_s > 0.0;
+  const double qb = with_bias ? config_.yaw_rate_bias_walk * config_.yaw_rate_bias_walk * dt : 0.0;
   for (Model& m : models_) {
-    m.q_WB = (m.q_WB * quat_exp(tilt_corrected_rate(m.q_WB, &m.v, s) * dt)).normalized();
+    m.q_WB =
+        (m.q_WB * quat_exp(tilt_corrected_rate(m.q_WB, &m.v, s, dt, m.b_tilt) * dt)).normalized();
+    if (m.b_up != 0.0)
+      m.q_WB = (Eigen::AngleAxisd(-m.b_up * dt, Eigen::Vector3d::UnitZ()) * m.q_WB).normalized();
     const Eigen::Vector3d u = m.q_WB * s.a_B;  // specific force in W
     m.v += dt * u.head<2>();
-    // d(Rz(dpsi) u)/d dpsi at 0 = (-u_y, u_x).
-    Eigen::Matrix3d F = Eigen::Matrix3d::Identity();
+    // d(Rz(dpsi) u)/d dpsi at 0 = (-u_y, u_x); dpsi' = -db_up.
+    Eigen::Matrix4d F = Eigen::Matrix4d::Identity();
     F(0, 2) = -dt * u.y();
     F(1, 2) = dt * u.x();
+    F(2, 3) = -dt;
     m.P = F * m.P * F.transpose();
     m.P(0, 0) += qa;
     m.P(1, 1) += qa;
     m.P(2, 2) += qy;
+    m.P(3, 3) += qb;
   }
 }
 
@@ -136,9 +165,12 @@ void YawGsf::add_velocity(TimestampNs t_ns, const Eigen::Vector2d& z, const Eige
           (Eigen::AngleAxisd(-std::numbers::pi + spacing * (k + 0.5), Eigen::Vector3d::UnitZ()) *
            q_t_)
               .normalized();
+      m.b_up = 0.0;
+      m.b_tilt = b_tilt_;
       m.P.setZero();
       m.P.topLeftCorner<2, 2>() = R;
       m.P(2, 2) = 0.25 * spacing * spacing;
+      m.P(3, 3) = config_.yaw_rate_bias_sigma_rad_s * config_.yaw_rate_bias_sigma_rad_s;
       weights_[k] = 1.0 / kModels;
     }
     started_ = true;
@@ -151,11 +183,12 @@ void YawGsf::add_velocity(TimestampNs t_ns, const Eigen::Vector2d& z, const Eige
     const Eigen::Vector2d y = z - m.v;
     const Eigen::Matrix2d S = m.P.topLeftCorner<2, 2>() + R;
     const Eigen::Matrix2d S_inv = S.inverse();
-    const Eigen::Matrix<double, 3, 2> K = m.P.leftCols<2>() * S_inv;
-    Eigen::Vector3d dx = K * y;
+    const Eigen::Matrix<double, 4, 2> K = m.P.leftCols<2>() * S_inv;
+    const Eigen::Vector4d dx = K * y;
     m.v += dx.head<2>();
-    m.q_WB = (Eigen::AngleAxisd(dx.z(), Eigen::Vector3d::UnitZ()) * m.q_WB).normalized();
-    Eigen::Matrix<double, 3, 3> I_KH = Eigen::Matrix3d::Identity();
+    m.q_WB = (Eigen::AngleAxisd(dx(2), Eigen::Vector3d::UnitZ()) * m.q_WB).normalized();
+    m.b_up += dx(3);
+    Eigen::Matrix4d I_KH = Eigen::Matrix4d::Identity();
     I_KH.leftCols<2>() -= K;
     m.P = I_KH * m.P * I_KH.transpose() + K * R * K.transpose();
     m.P = 0.5 * (m.P + m.P.transpose());
@@ -212,18 +245,34 @@ double YawGsf::yaw_sigma() const {
   return std::sqrt(var);
 }
 
+double YawGsf::yaw_rate_bias() const {
+  if (!started_) return 0.0;
+  double b = 0.0;
+  for (int k = 0; k < kModels; ++k) b += weights_[k] * models_[k].b_up;
+  return b;
+}
+
 Eigen::Quaterniond YawGsf::q_WB() const {
   Eigen::Quaterniond q = q_t_;
+  double b_up = 0.0;
+  Eigen::Vector3d b_tilt = b_tilt_;
   if (started_) {
     const int ref = best_model();
     q = Eigen::AngleAxisd(mean_offset(ref), Eigen::Vector3d::UnitZ()) * models_[ref].q_WB;
+    b_up = models_[ref].b_up;
+    b_tilt = models_[ref].b_tilt;
   }
   // On to the newest IMU sample with the gyro alone.
   std::optional<TimestampNs> t = last_t_;
+  double ahead_s = 0.0;
   for (const ImuSample& s : pending_) {
-    if (t && s.t_ns > *t) q = q * quat_exp((s.w_B - b_g_) * to_seconds(s.t_ns - *t));
+    if (t && s.t_ns > *t) {
+      q = q * quat_exp((s.w_B - b_g_ - b_tilt) * to_seconds(s.t_ns - *t));
+      ahead_s += to_seconds(s.t_ns - *t);
+    }
     t = s.t_ns;
   }
+  if (b_up != 0.0) q = Eigen::AngleAxisd(-b_up * ahead_s, Eigen::Vector3d::UnitZ()) * q;
   return q.normalized();
 }
 

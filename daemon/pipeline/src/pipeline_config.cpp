@@ -404,11 +404,22 @@ FusionTuning read_fusion(const YamlDoc& d, const YAML::Node& n) {
                t.zupt_enabled = d.boolean(x, "fusion.zupt." + k);
              });
            } else {
-             d.each(v, "fusion.init", {"assume_forward", "gsf_max_sigma_deg"},
+             d.each(v, "fusion.init",
+                    {"assume_forward", "gsf_max_sigma_deg", "gsf_yaw_rate_bias_sigma_deg_s",
+                     "gsf_yaw_noise_deg_s", "gsf_tilt_bias_gain"},
                     [&](const std::string& k, const YAML::Node& x) {
                       const std::string w = "fusion.init." + k;
+                      const auto non_negative = [&] {
+                        const double s = d.number(x, w);
+                        if (!(s >= 0)) d.fail(x, w + ": must be >= 0");
+                        return s;
+                      };
                       if (k == "assume_forward") t.init_assume_forward = d.boolean(x, w);
                       if (k == "gsf_max_sigma_deg") t.init_gsf_max_sigma_deg = d.positive(x, w);
+                      if (k == "gsf_yaw_rate_bias_sigma_deg_s")
+                        t.gsf_yaw_rate_bias_sigma_deg_s = non_negative();
+                      if (k == "gsf_yaw_noise_deg_s") t.gsf_yaw_noise_deg_s = d.positive(x, w);
+                      if (k == "gsf_tilt_bias_gain") t.gsf_tilt_bias_gain = non_negative();
                     });
            }
          });
@@ -480,6 +491,10 @@ void FusionTuning::apply(fusion::EstimatorConfig& c) const {
   if (zupt_enabled) c.zupt.enabled = *zupt_enabled;
   if (init_assume_forward) c.init.assume_forward = *init_assume_forward;
   if (init_gsf_max_sigma_deg) c.init.gsf_max_sigma_rad = *init_gsf_max_sigma_deg * kDeg;
+  if (gsf_yaw_rate_bias_sigma_deg_s)
+    c.init.gsf.yaw_rate_bias_sigma_rad_s = *gsf_yaw_rate_bias_sigma_deg_s * kDeg;
+  if (gsf_yaw_noise_deg_s) c.init.gsf.yaw_noise_rad_s = *gsf_yaw_noise_deg_s * kDeg;
+  if (gsf_tilt_bias_gain) c.init.gsf.tilt_bias_gain_per_s2 = *gsf_tilt_bias_gain;
   if (history_s) c.history_s = *history_s;
 }
 

@@ -19,9 +19,14 @@
 // seconds); the centripetal part of a turn is modelled instead (below). The first velocity starts kModels models at R_k = Rz(psi_k) R_t, psi_k
 // evenly spread; from then on each model integrates its own attitude, its tilt corrected
 // towards gravity plus the centripetal acceleration of its own velocity. Each model is an
-// EKF over (v_E, v_N, dpsi):
-//   v <- v + dt * [R_k a_B]_EN,   R_k <- Rz(dpsi) R_k at each update,
+// EKF over (v_E, v_N, dpsi, b_up):
+//   v <- v + dt * [R_k a_B]_EN,   R_k <- Rz(-b_up dt) R_k,   R_k <- Rz(dpsi) R_k at each update,
 // updated by the GNSS (antenna) velocity East/North. Weights w_k ∝ w_k N(innovation; 0, S_k).
+// b_up is the gyro's bias about W up that set_bias() left (the rate the yaw drifts at):
+// the part of the bias along gravity is unobservable at rest without a heading, raw parts
+// are off by 1-3 deg/s, and a hand-held device upright puts its x or y axis there (issue
+// 11: square-walk raw-iio seed 26's bank drifted 1.5 deg/s and reset a right filter yaw).
+// It is learned from the velocity changes of successive turns.
 //
 // Invariants: weights are non-negative and sum to 1 once started; q_WB() carries the weighted
 // circular mean of the models' yaws, yaw_sigma() includes the spread of the models around it.
@@ -41,8 +46,25 @@ namespace geoposed::fusion {
 struct YawGsfConfig {
   double accel_noise_mps2 = 0.3;  ///< white specific-force noise incl. gait [m/s^2 /sqrt(Hz)]
   double yaw_noise_rad_s = 0.02;  ///< yaw random walk incl. gyro bias [rad/s /sqrt(Hz)]
+  /// Initial sigma of b_up, the gyro bias about W up left after set_bias [rad/s] (0: the
+  /// state is not estimated, as PX4's bank), and its random walk [rad/s /sqrt(s)].
+  double yaw_rate_bias_sigma_rad_s = 0.01;
+  double yaw_rate_bias_walk = 1e-4;
   double velocity_sigma_floor_mps = 0.3;  ///< added to the fix's sigma (latency, gait)
   double tilt_gain_per_s = 0.3;           ///< complementary tilt correction towards gravity
+  /// Integral gain of the tilt correction [1/s^2] (Mahony's explicit complementary
+  /// filter: b_tilt' = -k_i e): it learns the gyro bias normal to gravity that the
+  /// proportional gain alone leaves as a tilt error b / k_p (0.02 rad/s at 0.3/s: 3.8 deg,
+  /// i.e. 0.65 m/s^2 of gravity read as horizontal acceleration). 0.0225 = (k_p / 2)^2,
+  /// critically damped. 0: off. Each model (and before the start the tilt-only attitude)
+  /// has its own, de-weighted with the proportional gain and as
+  /// (1 - |w_up| / tilt_bias_turn_limit_rad_s)^2 by the turn rate about W up, low-passed
+  /// over tilt_bias_turn_tau_s: in a steady turn an integral makes every model's tilt agree
+  /// with its own centripetal term, whatever its yaw, and the bank stops telling the models
+  /// apart (the 90 s GSF test circle at 0.2 rad/s: yaw sigma 50 deg, weights frozen).
+  double tilt_bias_gain_per_s2 = 0.0225;
+  double tilt_bias_turn_limit_rad_s = 0.3;
+  double tilt_bias_turn_tau_s = 2.0;
   /// The tilt gain falls as (1 - |a_l| / this)^2, to 0 at and above it [m/s^2], with a_l
   /// the horizontal acceleration the GNSS velocities show (over at least accel_window_s)
   /// less the centripetal part |w_z| |v| (which the correction models): the longitudinal.
@@ -83,6 +105,9 @@ class YawGsf {
   double yaw_sigma() const;
   /// The attitude q_WB with the estimated yaw, at the newest IMU sample.
   Eigen::Quaterniond q_WB() const;
+  /// The weighted mean of the models' b_up (the gyro bias about W up beyond set_bias's)
+  /// [rad/s]; 0 before the start.
+  double yaw_rate_bias() const;
   const std::array<double, kModels>& weights() const { return weights_; }
   int updates() const { return updates_; }
 
@@ -90,20 +115,39 @@ class YawGsf {
   struct Model {
     Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
     Eigen::Vector2d v = Eigen::Vector2d::Zero();
-    Eigen::Matrix3d P = Eigen::Matrix3d::Zero();  ///< over (v_E, v_N, yaw error)
+    double b_up = 0.0;  ///< gyro bias about W up [rad/s]
+    Eigen::Vector3d b_tilt = Eigen::Vector3d::Zero();  ///< its tilt loop's integral (B)
+    Eigen::Matrix4d P = Eigen::Matrix4d::Zero();  ///< over (v_E, v_N, yaw error, b_up error)
   };
 
   void propagate(const ImuSample& raw);
   ImuSample corrected(const ImuSample& s) const;
+  /// The tilt loop's error e (B) and its proportional gain for one sample.
+  struct TiltCorrection {
+    Eigen::Vector3d e = Eigen::Vector3d::Zero();
+    double gain = 0.0;
+  };
+  TiltCorrection tilt_correction(const Eigen::Quaterniond& q_WB, const Eigen::Vector2d* v_EN,
+                                 const ImuSample& s) const;
+  /// The gyro rate less the tilt loop's integral b_tilt, plus its proportional
+  /// correction; advances b_tilt by the integral gain (turn-rate gated).
   Eigen::Vector3d tilt_corrected_rate(const Eigen::Quaterniond& q_WB, const Eigen::Vector2d* v_EN,
-                                      const ImuSample& s) const;
+                                      const ImuSample& s, double dt, Eigen::Vector3d& b_tilt) const;
+  /// The integral gain's factor from the low-passed turn rate (1 straight, 0 turning).
+  double turn_gate() const;
+  /// Propagates the shared tilt-only attitude q_t_ and its integral b_tilt_ by one sample.
+  void propagate_tilt(const ImuSample& s, double dt);
   int best_model() const;
   double yaw_offset(int k, int ref) const;  ///< yaw of model k relative to model ref
   double mean_offset(int ref) const;        ///< weighted circular mean of those
 
   YawGsfConfig config_;
   bool tilt_set_ = false, started_ = false;
-  Eigen::Quaterniond q_t_ = Eigen::Quaterniond::Identity();  ///< R_t before the start
+  /// R_t: the tilt-only attitude (before the start the bank's attitude; its yaw is
+  /// arbitrary), and its tilt loop's integral, the gyro bias normal to gravity (B) that
+  /// every model's rate is corrected by.
+  Eigen::Quaterniond q_t_ = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d b_tilt_ = Eigen::Vector3d::Zero();
   std::optional<TimestampNs> last_t_;                        ///< of the last propagated sample
   std::deque<ImuSample> pending_;                            ///< newer samples, not yet propagated
   std::array<Model, kModels> models_{};
@@ -112,6 +156,7 @@ class YawGsf {
   Eigen::Vector3d b_g_ = Eigen::Vector3d::Zero(), b_a_ = Eigen::Vector3d::Zero();
   std::deque<std::pair<TimestampNs, Eigen::Vector2d>> recent_v_;  ///< velocities, newest last
   double accel_h_ = 0.0;  ///< GNSS horizontal acceleration (tilt de-weighting)
+  double turn_rate_lp_ = 0.0;  ///< the tilt-only attitude's rate about W up, low-passed
   double speed_ = 0.0;    ///< GNSS horizontal speed of the newest velocity
 };
 

@@ -101,6 +101,8 @@ struct FusionTuning {
   std::optional<bool> zupt_enabled;
   std::optional<bool> init_assume_forward;
   std::optional<double> init_gsf_max_sigma_deg;
+  /// fusion.init: the yaw GSF's gyro-bias model (YawGsfConfig; 0 turns a part off).
+  std::optional<double> gsf_yaw_rate_bias_sigma_deg_s, gsf_yaw_noise_deg_s, gsf_tilt_bias_gain;
   std::optional<double> history_s;
 
   /// Sets the given values in `c`.
