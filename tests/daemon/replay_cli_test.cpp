@@ -276,6 +276,39 @@ TEST_F(ReplayCli, SameInputsSameFilesWhateverThreadsOrSpeed) {
   }
 }
 
+TEST_F(ReplayCli, FusionTraceHasARowPerFixAndChangesNoResultFile) {
+  testing::TempDir plain, traced;
+  const std::filesystem::path trace = traced / "trace.csv";
+  ASSERT_EQ(replay_into(plain), 0);
+  ASSERT_EQ(replay_into(traced, {"--fusion-trace", trace.string()}), 0);
+  for (const char* f : {"filter.tum", "filter_cov.csv", "filter_state.csv", "gnss.tum"})
+    EXPECT_TRUE(read_file(plain / f) == read_file(traced / f)) << f << " changed by the trace";
+  std::istringstream in(read_file(trace));
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("#fix_t_ns,filter_t_ns,running,aligned,filter_yaw_deg", 0), 0u) << header;
+  const std::size_t columns = std::count(header.begin(), header.end(), ',') + 1;
+  std::size_t rows = 0, aligned = 0;
+  for (std::string line; std::getline(in, line); ++rows) {
+    EXPECT_EQ(static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1, columns)
+        << line;
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    if (f.size() > 3 && f[3] == "1") ++aligned;
+  }
+  // One row per GNSS fix the estimator was given (the summary's count), most of them with
+  // the filter running and aligned on this calibrated smoke session.
+  const json summary = json::parse(read_file(plain / "summary.json"));
+  EXPECT_EQ(rows, summary.at("gnss_fixes").get<std::size_t>());
+  EXPECT_GT(aligned, rows / 2);
+  // A trace that cannot be written is an error naming the file.
+  const auto bad = run({GEOPOSED_BINARY, "replay", session(), "--no-slam", "--fusion-trace",
+                        "/nonexistent-dir/trace.csv"});
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("/nonexistent-dir/trace.csv"), std::string::npos) << bad.err;
+}
+
 TEST_F(ReplayCli, ImuPosesAddAPoseAtEveryImuSampleDeterministically) {
   testing::TempDir plain, a, b;
   ASSERT_EQ(replay_into(plain), 0);
