@@ -11,10 +11,11 @@ add_library(geoposed_app STATIC
   src/live_drivers.cpp
   src/live_service.cpp
   src/record_service.cpp
+  src/service_recorder.cpp
 )
 add_library(geoposed::app ALIAS geoposed_app)
 target_include_directories(geoposed_app PUBLIC include)
 target_link_libraries(geoposed_app
-  PUBLIC geoposed::core geoposed::pipeline geoposed::service Threads::Threads
-  PRIVATE geoposed::recorder geoposed::drivers geoposed::v4l2 geoposed::nmea spdlog::spdlog fmt::fmt yaml-cpp
+  PUBLIC geoposed::core geoposed::pipeline geoposed::service geoposed::recorder Threads::Threads
+  PRIVATE geoposed::drivers geoposed::v4l2 geoposed::nmea spdlog::spdlog fmt::fmt yaml-cpp
     nlohmann_json::nlohmann_json)

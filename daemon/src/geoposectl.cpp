@@ -4,6 +4,8 @@
 //              [--keyframes] [--gnss] [--max-rate HZ]
 //   geoposectl [--socket PATH] status [--json]
 //   geoposectl [--socket PATH] live
+//   geoposectl [--socket PATH] record start [--out DIR] [--json]
+//   geoposectl [--socket PATH] record stop [--json]
 //
 // It speaks protocol geoposed.v1 through the client library (geoposed/client.hpp).
 
@@ -12,6 +14,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -92,8 +95,46 @@ ordered_json geopose_json(const v1::Pose& p, const geoposed::Geodetic& origin) {
   return j;
 }
 
+ordered_json recording_json(const v1::RecordingStatus& r) {
+  ordered_json j;
+  j["active"] = r.active();
+  j["directory"] = r.directory();
+  ordered_json streams = ordered_json::object();
+  for (const auto& x : r.streams())
+    streams[x.name()] = {{"rows", x.rows()}, {"offered", x.offered()}, {"dropped", x.dropped()}};
+  j["streams"] = streams;
+  j["images"] = r.images();
+  j["dropped"] = r.dropped();
+  j["duration_s"] = r.duration_s();
+  if (!r.error().empty()) j["error"] = r.error();
+  if (!r.stopped_by().empty()) j["stopped_by"] = r.stopped_by();
+  return j;
+}
+
+/// "recording into DIR for 12.3 s: imu0 2460 rows (0 dropped), ...".
+void print_recording(const v1::RecordingStatus& r) {
+  if (r.directory().empty()) {
+    std::cout << "recording: none" << (r.error().empty() ? "" : " (" + r.error() + ")") << "\n";
+    return;
+  }
+  std::printf("recording: %s %s, %.1f s, %llu dropped%s%s\n",
+              r.active() ? "into" : "stopped:", r.directory().c_str(), r.duration_s(),
+              static_cast<unsigned long long>(r.dropped()),
+              r.stopped_by().empty() ? "" : (", by " + r.stopped_by()).c_str(),
+              r.error().empty() ? "" : (", error: " + r.error()).c_str());
+  for (const auto& x : r.streams())
+    std::printf("  %-8s %10llu rows  %10llu offered  %6llu dropped\n", x.name().c_str(),
+                static_cast<unsigned long long>(x.rows()),
+                static_cast<unsigned long long>(x.offered()),
+                static_cast<unsigned long long>(x.dropped()));
+  if (r.images() > 0)
+    std::printf("  images   %10llu\n", static_cast<unsigned long long>(r.images()));
+  std::cout << std::flush;
+}
+
 ordered_json status_json(const v1::Status& s) {
   ordered_json j;
+  if (s.has_recording()) j["recording"] = recording_json(s.recording());
   j["uptime_s"] = s.uptime_s();
   j["state"] = s.state();
   j["filter_initialised"] = s.filter_initialised();
@@ -308,6 +349,65 @@ int status(const std::string& socket, bool json) {
             static_cast<unsigned long long>(m.tracking_losses()),
             static_cast<unsigned long long>(m.images_skipped()));
       }
+      if (env->status().has_recording()) print_recording(env->status().recording());
+    }
+    return 0;
+  }
+}
+
+/// The first protocol_minor with RecordRequest.
+constexpr std::uint32_t kRecordMinor = 2;
+/// How long a reply may take: a stop drains the recorder's queue and syncs the disk.
+constexpr int kRecordReplyTimeoutMs = 60000;
+
+int record(const std::string& socket, bool start, const std::string& out, bool json) {
+  Client c = Client::connect(socket);
+  if (c.hello().protocol_minor() < kRecordMinor) {
+    std::cerr << "geoposectl: " << socket << ": the service speaks protocol "
+              << c.hello().protocol_major() << "." << c.hello().protocol_minor()
+              << ", which cannot record (1." << kRecordMinor << " or later needed)\n";
+    return 1;
+  }
+  v1::Envelope e;
+  v1::RecordRequest& r = *e.mutable_record_request();
+  r.set_action(start ? v1::RecordRequest::ACTION_START : v1::RecordRequest::ACTION_STOP);
+  // The server's directory: a relative --out is taken from here (the client's directory).
+  if (!out.empty()) r.set_directory(std::filesystem::absolute(out).lexically_normal().string());
+  r.set_request_id(1);
+  c.send(e);
+  const char* what = start ? "record start" : "record stop";
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(kRecordReplyTimeoutMs);
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
+    auto env = left > 0 ? c.next(static_cast<int>(left)) : std::nullopt;
+    if (!env) {
+      std::cerr << "geoposectl: " << what << ": " << socket
+                << (c.closed() ? ": the service closed the connection without a reply\n"
+                               : ": no reply from the service\n");
+      return 1;
+    }
+    if (env->has_goodbye()) {
+      std::cerr << "geoposectl: " << what << ": " << socket
+                << ": the service closed the connection: " << env->goodbye().reason() << "\n";
+      return 1;
+    }
+    if (!env->has_record_reply() || env->record_reply().request_id() != 1) continue;
+    const v1::RecordReply& reply = env->record_reply();
+    if (json) {
+      ordered_json j;
+      j["ok"] = reply.ok();
+      if (!reply.error().empty()) j["error"] = reply.error();
+      if (reply.has_recording()) j["recording"] = recording_json(reply.recording());
+      std::cout << j.dump() << "\n" << std::flush;
+    } else if (reply.has_recording()) {
+      print_recording(reply.recording());
+    }
+    if (!reply.ok()) {
+      std::cerr << "geoposectl: " << what << ": " << reply.error() << "\n";
+      return 1;
     }
     return 0;
   }
@@ -394,16 +494,31 @@ int main(int argc, char** argv) {
   auto* s = app.add_subcommand("status", "print the service's status once");
   s->add_flag("--json", status_json_flag, "as one JSON object");
   auto* l = app.add_subcommand("live", "a live human-readable view (Ctrl-C to quit)");
+  auto* rec = app.add_subcommand("record", "start or stop the service's recording");
+  rec->require_subcommand(1);
+  std::string record_out;
+  bool record_json = false;
+  auto* rs = rec->add_subcommand(
+      "start", "start recording the service's devices into a session (docs/recording.md)");
+  rs->add_option("--out", record_out,
+                 "the session directory to create (a relative one is taken from here); "
+                 "default: a new one under the configuration's record.directory");
+  rs->add_flag("--json", record_json, "the reply as one JSON object");
+  auto* rp = rec->add_subcommand("stop", "stop the recording and print its counters");
+  rp->add_flag("--json", record_json, "the reply as one JSON object");
 
   app.footer(
       "Exit status: 0 success; 1 the work failed (no service on the socket, connection\n"
-      "lost before --count poses); 2 bad usage (unknown command or option, invalid value).");
+      "lost before --count poses, a record request refused); 2 bad usage (unknown command or\n"
+      "option, invalid value).");
   if (const auto status = geoposed::cli::parse(app, argc, argv, std::cout, std::cerr))
     return *status;
   try {
     if (w->parsed()) return watch(socket, wo);
     if (s->parsed()) return status(socket, status_json_flag);
     if (l->parsed()) return live(socket);
+    if (rs->parsed()) return record(socket, true, record_out, record_json);
+    if (rp->parsed()) return record(socket, false, {}, record_json);
   } catch (const ClientError& e) {
     std::cerr << "geoposectl: " << e.what() << "\n";
     return 1;

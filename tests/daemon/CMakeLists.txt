@@ -59,9 +59,10 @@ target_include_directories(fault_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 gtest_discover_tests(fault_process_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS fault)
 
 # `geoposed record` end to end on FaultRig's devices (issue 14): counts equal what was
-# fed, the recording replays, SIGKILL at 20 random moments loses at most 1 s. ctest -L record.
+# fed, the recording replays, SIGKILL at 20 random moments loses at most 1 s; the service's
+# recorder (run + geoposectl record): live and replayed filter tracks agree. ctest -L record.
 add_executable(record_process_tests record_process_test.cpp)
-target_link_libraries(record_process_tests PRIVATE geoposed::core nlohmann_json::nlohmann_json
+target_link_libraries(record_process_tests PRIVATE geoposed::core geoposed::client nlohmann_json::nlohmann_json
   geoposed_service_test_support util geoposed_test_support GTest::gtest_main)
 target_include_directories(record_process_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
 gtest_discover_tests(record_process_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS record)

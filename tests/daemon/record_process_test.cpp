@@ -1,18 +1,31 @@
 // `geoposed record` as a process on FaultRig's devices (a GNSS pty behind a symlink, fake
 // IIO imu0 and mag0 fed through FIFOs in real time): the recording holds exactly what
 // was fed and replays; and SIGKILL at random (seeded) moments leaves a session that
-// `session info` reads, missing at most the last second of every stream. Every wait is
-// on an event (a log line, the player's end, a count) with a bound. Labelled `record`.
+// `session info` reads, missing at most the last second of every stream. And the
+// service's own recorder (`geoposed run` + `geoposectl record start|stop`): it records
+// what was fed while the service publishes, its replay's filter track equals the one the
+// service published, bad requests are refused with exit 1, a disk error ends the
+// recording and not the service. Every wait is on an event (a log line, the player's
+// end, a count) with a bound. Labelled `record`.
 
 #include <gtest/gtest.h>
 #include <signal.h>
 
 #include <algorithm>
+#include <cmath>
+#include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
+#include <thread>
 
 #include "child.hpp"
 #include "fault_rig.hpp"
+#include "geoposed/client.hpp"
+#include "geoposed/core/tum.hpp"
+#include "run.hpp"
+#include "socket_wait.hpp"
 
 namespace geoposed {
 namespace {
@@ -208,6 +221,219 @@ TEST_F(RecordProcess, SigkillLosesAtMostTheLastSecond) {
             << " truncated last rows, worst loss " << worst_loss_s << " s\n";
   EXPECT_GT(checked, 20);  // most trials had something to lose
   rig_.stop();
+}
+
+// ---------------------------------------------------------------- the service's recorder
+
+/// The body poses the service publishes, collected on a thread from a pose-socket client
+/// subscribed to every pose, until the server closes the connection.
+class PoseCollector {
+ public:
+  explicit PoseCollector(const std::string& socket)
+      : client_(Client::connect(socket)), thread_([this] { loop(); }) {}
+  ~PoseCollector() {
+    stop_ = true;
+    thread_.join();
+  }
+  std::map<std::int64_t, Pose> poses() {
+    std::lock_guard lock(mutex_);
+    return poses_;
+  }
+  std::uint64_t dropped() const { return dropped_; }
+  /// Waits up to timeout_ms for the server to close the connection.
+  bool wait_closed(int timeout_ms) {
+    std::unique_lock lock(mutex_);
+    return cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [&] { return closed_; });
+  }
+
+ private:
+  void loop() {
+    client_.subscribe({v1::STREAM_POSE});
+    while (!stop_) {
+      std::optional<v1::Envelope> e;
+      try {
+        e = client_.next(100);
+      } catch (const ClientError&) {
+        break;
+      }
+      if (!e) {
+        if (client_.closed()) break;
+        continue;
+      }
+      if (e->has_drop_notice()) dropped_ += e->drop_notice().dropped();
+      if (!e->has_pose() || e->pose().frame() != v1::FRAME_BODY) continue;
+      const v1::Pose& m = e->pose();
+      Pose p;
+      p.p = Eigen::Vector3d(m.p_w().x(), m.p_w().y(), m.p_w().z());
+      p.q = Eigen::Quaterniond(m.q_w_frame().w(), m.q_w_frame().x(), m.q_w_frame().y(),
+                               m.q_w_frame().z());
+      std::lock_guard lock(mutex_);
+      poses_[m.t_ns()] = p;
+    }
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+    cv_.notify_all();
+  }
+
+  Client client_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> dropped_{0};
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::map<std::int64_t, Pose> poses_;  // under mutex_
+  bool closed_ = false;                 // under mutex_
+  std::thread thread_;
+};
+
+class ServiceRecording : public RecordProcess {
+ protected:
+  /// `geoposed run` on the rig's devices with a `record:` section; waits until it listens.
+  std::unique_ptr<Child> start_service(int duration_s, const std::string& record_section) {
+    std::string error;
+    EXPECT_TRUE(rig_.prepare(duration_s, error)) << error;
+    write_file(rig_.dir() / "geoposed.yaml", rig_.config("info") + record_section);
+    auto c = std::make_unique<Child>(std::vector<std::string>{
+        GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()});
+    EXPECT_TRUE(wait_for_listening(rig_.socket(), 15000)) << c->err();
+    EXPECT_TRUE(wait_for_log(*c, "gnss: " + rig_.link().string() + " open", 5000)) << c->err();
+    return c;
+  }
+  RunResult ctl(std::vector<std::string> args) {
+    args.insert(args.begin(), {GEOPOSECTL_BINARY, "--socket", rig_.socket()});
+    return run(args);
+  }
+  json status() {
+    const RunResult r = ctl({"status", "--json"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return r.exit_code == 0 ? json::parse(r.out) : json::object();
+  }
+  /// Waits up to timeout_ms for `done(status)`; returns the last status.
+  json wait_status(const std::function<bool(const json&)>& done, int timeout_ms) {
+    const std::int64_t end = monotonic_now_ns() + std::int64_t{timeout_ms} * 1'000'000;
+    json st = status();
+    while (!done(st) && monotonic_now_ns() < end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      st = status();
+    }
+    return st;
+  }
+  static std::uint64_t rows(const json& recording, const char* stream) {
+    if (!recording.contains("streams") || !recording["streams"].contains(stream)) return 0;
+    return recording["streams"][stream]["rows"].get<std::uint64_t>();
+  }
+};
+
+/// The rotation angle between two orientations [deg].
+double angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  return Eigen::AngleAxisd(a.normalized().conjugate() * b.normalized()).angle() * 180.0 / M_PI;
+}
+
+// The acceptance of issue 14's service side: a running service records on request
+// (geoposectl record start/stop) exactly what was fed while it publishes, status shows
+// the recording, bad requests get exit 1 and a reason; the replay of the recording
+// (--no-slam, body poses at every IMU sample as `run` publishes them) gives the filter
+// track the service published, within 1 mm and 0.01 deg, on every pose both have.
+TEST_F(ServiceRecording, RecordsOnRequestAndTheReplayMatchesTheLiveTrack) {
+  const fs::path recs = rig_.dir() / "recs", out = rig_.dir() / "live";
+  auto server = start_service(8, "record: {directory: " + recs.string() + "}\n");
+  PoseCollector collector(rig_.socket());
+
+  RunResult r = ctl({"record", "stop"});  // nothing to stop yet
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("record stop: not recording"), std::string::npos) << r.err;
+  json st = status();
+  ASSERT_TRUE(st.contains("recording")) << st.dump();
+  EXPECT_FALSE(st["recording"]["active"].get<bool>());
+
+  r = ctl({"record", "start", "--out", out.string(), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << server->err();
+  json reply = json::parse(r.out);
+  EXPECT_TRUE(reply["ok"].get<bool>());
+  EXPECT_EQ(reply["recording"]["directory"], out.string());
+  EXPECT_TRUE(reply["recording"]["active"].get<bool>());
+  r = ctl({"record", "start"});  // one at a time
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("already recording into " + out.string()), std::string::npos) << r.err;
+
+  rig_.start();  // the devices deliver only now: the recording holds all the filter got
+  ASSERT_TRUE(rig_.wait_finished(30000));
+  const std::size_t imu = rig_.fed(0).size(), mag = rig_.fed(1).size(),
+                    nmea = rig_.fed(2).size();
+  ASSERT_GT(imu, 1000u);
+  st = wait_status(
+      [&](const json& s) {
+        return s.contains("recording") && rows(s["recording"], "imu0") == imu &&
+               rows(s["recording"], "mag0") == mag && rows(s["recording"], "gnss0") == nmea;
+      },
+      10000);
+  EXPECT_TRUE(st["recording"]["active"].get<bool>()) << st.dump();
+  EXPECT_EQ(st["recording"]["directory"], out.string());
+  EXPECT_EQ(rows(st["recording"], "imu0"), imu) << st.dump();
+  EXPECT_EQ(rows(st["recording"], "gnss0"), nmea);
+  // Equal inputs: the pipeline dropped nothing the recording holds.
+  for (const char* s : {"imu0", "mag0", "gnss0"})
+    EXPECT_EQ(st["sensors"][s]["dropped"].get<std::uint64_t>(), 0u) << s << st.dump();
+
+  r = ctl({"record", "stop", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  reply = json::parse(r.out);
+  EXPECT_FALSE(reply["recording"]["active"].get<bool>());
+  EXPECT_EQ(reply["recording"]["stopped_by"], "request");
+  EXPECT_EQ(rows(reply["recording"], "imu0"), imu);
+  EXPECT_EQ(rows(reply["recording"], "mag0"), mag);
+  EXPECT_EQ(rows(reply["recording"], "gnss0"), nmea);
+  EXPECT_EQ(reply["recording"]["dropped"].get<std::uint64_t>(), 0u);
+  r = ctl({"record", "start", "--out", out.string()});  // it holds a session now
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find((out / "session.yaml").string() + ": exists"), std::string::npos) << r.err;
+  r = ctl({"record", "stop"});
+  EXPECT_EQ(r.exit_code, 1);
+
+  ASSERT_EQ(server->stop(SIGTERM), 0) << server->err();
+  ASSERT_TRUE(collector.wait_closed(10000));
+  EXPECT_EQ(collector.dropped(), 0u);
+  r = ctl({"record", "start"});  // no service
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("cannot connect"), std::string::npos) << r.err;
+
+  const json info = session_info(out);
+  EXPECT_EQ(samples(info, "imu0"), imu) << info.dump();
+  EXPECT_EQ(samples(info, "gnss0"), nmea);
+  const fs::path replayed = rig_.dir() / "replayed";
+  const auto rp = run({GEOPOSED_BINARY, "replay", out.string(), "--out", replayed.string(),
+                       "--no-slam", "--imu-poses"});
+  ASSERT_EQ(rp.exit_code, 0) << rp.err;
+  const std::map<std::int64_t, Pose> live = collector.poses();
+  std::size_t both = 0;
+  double worst_m = 0, worst_deg = 0;
+  std::int64_t worst_t = 0;
+  const std::vector<StampedPose> track = read_tum(replayed / "filter.tum");
+  std::set<std::int64_t> replay_t;
+  for (const StampedPose& p : track) replay_t.insert(p.t_ns);
+  std::size_t live_only = 0;
+  std::int64_t first_live_only = 0, last_live_only = 0;
+  for (const auto& [t, p] : live)
+    if (!replay_t.count(t)) {
+      if (live_only++ == 0) first_live_only = t;
+      last_live_only = t;
+    }
+  for (const StampedPose& p : track) {
+    const auto it = live.find(p.t_ns);
+    if (it == live.end()) continue;
+    ++both;
+    const double d = (it->second.p - p.pose.p).norm(), a = angle_deg(it->second.q, p.pose.q);
+    if (d > worst_m) worst_t = p.t_ns;
+    worst_m = std::max(worst_m, d);
+    worst_deg = std::max(worst_deg, a);
+  }
+  std::cerr << "live vs replay: " << both << " poses in both (live " << live.size()
+            << "), worst " << worst_m * 1e3 << " mm (at " << worst_t << "), " << worst_deg
+            << " deg; " << live_only << " live poses not in filter.tum (" << first_live_only
+            << " .. " << last_live_only << "), filter.tum " << track.size() << " rows from "
+            << (track.empty() ? 0 : track.front().t_ns) << "\n";
+  EXPECT_GT(both, live.size() * 9 / 10);  // the track at the IMU rate
+  EXPECT_LE(worst_m, 1e-3);
+  EXPECT_LE(worst_deg, 0.01);
 }
 
 }  // namespace

@@ -10,7 +10,10 @@ Configuration read(const YamlDoc& doc) {
   Configuration c;
   c.service = service::read_service_config(doc, sections);
   c.pipeline = pipeline::read_pipeline_config(doc, sections);
-  for (const std::string& name : pipeline::pipeline_sections())
+  c.record = recorder::read_record_config(doc, sections);
+  std::vector<std::string> restart = pipeline::pipeline_sections();
+  restart.push_back("record");
+  for (const std::string& name : restart)
     if (const auto it = sections.find(name); it != sections.end())
       c.restart_sections += name + ": " + YAML::Dump(it->second) + "\n";
   return c;
@@ -23,6 +26,8 @@ const std::vector<std::string>& configuration_sections() {
     std::vector<std::string> v = service::service_sections();
     const auto& p = pipeline::pipeline_sections();
     v.insert(v.end(), p.begin(), p.end());
+    const auto& r = recorder::record_sections();
+    v.insert(v.end(), r.begin(), r.end());
     return v;
   }();
   return names;

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <opencv2/core/mat.hpp>
 #include <cstdlib>
 #include <optional>
 #include <vector>
@@ -12,7 +13,9 @@
 #include "geoposed/app/configuration.hpp"
 #include "geoposed/app/live_drivers.hpp"
 #include "geoposed/app/publishing_sink.hpp"
+#include "geoposed/app/record_service.hpp"
 #include "geoposed/app/reload.hpp"
+#include "geoposed/app/service_recorder.hpp"
 #include "geoposed/app/signals.hpp"
 #include "geoposed/app/status_reporter.hpp"
 #include "geoposed/core/error.hpp"
@@ -57,6 +60,7 @@ struct LiveService::Impl {
   std::unique_ptr<PublishingSink> publishing;
   std::unique_ptr<pipeline::LivePipeline> live;
   std::unique_ptr<LiveDrivers> drivers;
+  std::unique_ptr<ServiceRecorder> recorder;  // the tap between drivers and pipeline
   std::optional<CalibrationKeeper> keeper;
   std::optional<StatusReporter> reporter;
   std::string last_state;
@@ -68,6 +72,10 @@ struct LiveService::Impl {
     if (!options.socket.empty()) pc.socket_path = options.socket;
     if (!options.gpsd.empty()) pc.gpsd_address = options.gpsd;
     pc.software_version = options.software_version;
+    pc.record_handler = [this](service::RecordCommand c,
+                               std::function<void(service::RecordOutcome)> reply) {
+      recorder->request(std::move(c), std::move(reply));  // the recorder's thread answers
+    };
     publisher = std::make_unique<service::Publisher>(pc);
     publisher->start();
     spdlog::info("serving on {}{}", publisher->socket_path(),
@@ -126,19 +134,57 @@ struct LiveService::Impl {
           "no state directory ($STATE_DIRECTORY, service.state_directory): the "
           "magnetometer calibration is not kept across restarts");
     keeper.emplace(ko);
+    make_recorder();
     start_publisher();
     start_pipeline();
-    // cam0: frames go to the fusion stage (the filter's camera pose at each exposure is
-    // published); the images are neither decoded nor kept (SLAM runs in replay only, so far).
-    drivers = std::make_unique<LiveDrivers>(
-        dev, options.config, LiveDriverCallbacks{[this](Sample s) { live->offer(std::move(s)); }, {}});
+    // Every sample goes to the recorder's tap (a no-op unless a recording runs), then to
+    // the pipeline. cam0: frames go to the fusion stage (the filter's camera pose at each
+    // exposure is published); their images are decoded only when the configuration has a
+    // `record:` section (to record them; SLAM runs in replay only, so far).
+    LiveDriverCallbacks cb;
+    cb.on_sample = [this](Sample s) {
+      recorder->offer(s);
+      live->offer(std::move(s));
+    };
+    if (dev.cam0 && running().record.given)
+      cb.on_image = [this](const CameraFrame& f, const cv::Mat& image) {
+        recorder->offer(f, image);
+        live->offer(f);
+      };
+    drivers = std::make_unique<LiveDrivers>(dev, options.config, std::move(cb));
     if (dev.cam0 && !cal.cam0)
       spdlog::warn("no calibration.cam0: camera poses assume the camera at the IMU (T_cam_imu = I)");
     reporter.emplace(drivers->sensors(), Clock::now(), &*keeper);
+    recorder->start();  // (record.start: the recording begins before the first sample)
     drivers->start();
     notifier.ready();
     spdlog::info("running: {}{}{}{}", dev.gnss0 ? "gnss0 " : "", dev.imu0 ? "imu0 " : "",
                  dev.mag0 ? "mag0 " : "", dev.cam0 ? "cam0" : "");
+  }
+
+  void make_recorder() {
+    const Configuration& c = running();
+    ServiceRecorderOptions ro;
+    ro.config = c.record;
+    ro.config_file = options.config;
+    ro.metadata = [pipeline = c.pipeline, file = options.config] {
+      std::vector<std::string> warnings;
+      SessionMetadata m = recording_metadata(pipeline, file, &warnings);
+      for (const std::string& w : warnings) spdlog::warn("recording: {}", w);
+      return m;
+    };
+    std::string names;
+    for (const auto& [on, name] : {std::pair{c.pipeline.devices.gnss0.has_value(), "gnss0"},
+                                   {c.pipeline.devices.pps0.has_value(), "pps0"},
+                                   {c.pipeline.devices.imu0.has_value(), "imu0"},
+                                   {c.pipeline.devices.mag0.has_value(), "mag0"},
+                                   {c.pipeline.devices.cam0.has_value() && c.record.given, "cam0"}})
+      if (on) names += (names.empty() ? "" : " ") + std::string(name);
+    ro.devices = names;
+    if (c.pipeline.devices.cam0 && !c.record.given)
+      spdlog::info("cam0 is not recorded by geoposectl record (no record: section: its frames "
+                   "are not decoded)");
+    recorder = std::make_unique<ServiceRecorder>(std::move(ro));
   }
 
   /// SIGHUP: what can change at run time is applied; a broken file changes nothing.
@@ -162,7 +208,8 @@ struct LiveService::Impl {
     const pipeline::LiveStats stats = live->stats();
     const auto now = Clock::now();
     keeper->observe(stats.mag_calibration, now, unix_now_ns());
-    const service::StatusReport st = reporter->report(stats, now);
+    service::StatusReport st = reporter->report(stats, now);
+    st.recording = recorder->report();
     publisher->publish(st);
     const std::string line = StatusReporter::summary(st);
     notifier.status(line);
@@ -180,6 +227,7 @@ struct LiveService::Impl {
     stopped = true;
     notifier.stopping();
     if (drivers) drivers->stop();
+    if (recorder) recorder->stop();  // the recording closed; answers every request
     if (live) live->stop();
     if (live && keeper) keeper->flush(live->stats().mag_calibration, unix_now_ns());
     if (publisher) publisher->stop();

@@ -47,7 +47,7 @@ ReloadResult ConfigReloader::reload() {
   if (cur.state_directory != next.service.state_directory)
     r.needs_restart.push_back("service.state_directory");
   if (running_.restart_sections != next.restart_sections)
-    r.needs_restart.push_back("devices/calibration/origin/fusion");
+    r.needs_restart.push_back("devices/calibration/origin/fusion/slam/record");
   // Only what is applied is taken in: the rest stays as it runs.
   cur.log_level = next.service.log_level;
   cur.publisher.gpsd_rate_hz = b.gpsd_rate_hz;

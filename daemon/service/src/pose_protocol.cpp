@@ -31,11 +31,29 @@ PoseProtocol::Clock::duration duration_of_seconds(double seconds) {
       std::chrono::duration<double>(s));
 }
 
+void fill(v1::RecordingStatus& m, const RecordingReport& r) {
+  m.set_active(r.active);
+  m.set_directory(r.directory);
+  for (const RecordingReport::Stream& x : r.streams) {
+    v1::RecordingStream& s = *m.add_streams();
+    s.set_name(x.name);
+    s.set_rows(x.rows);
+    s.set_offered(x.offered);
+    s.set_dropped(x.dropped);
+  }
+  m.set_images(r.images);
+  m.set_dropped(r.dropped);
+  m.set_duration_s(r.duration_s);
+  m.set_error(r.error);
+  m.set_stopped_by(r.stopped_by);
+}
+
 }  // namespace
 
 class PoseProtocol::PoseSession final : public Session {
  public:
-  PoseSession(PoseProtocol& protocol, Link& link) : p_(protocol), link_(link) {}
+  PoseSession(PoseProtocol& protocol, Link& link, std::uint64_t id)
+      : p_(protocol), link_(link), id_(id) {}
   ~PoseSession() override { leave(); }
 
   void greet() override { link_.send(make_frame(p_.hello())); }
@@ -55,6 +73,9 @@ class PoseProtocol::PoseSession final : public Session {
         if (!subscribe(e.subscribe())) return;
       } else if (e.has_status_request()) {
         if (!link_.send(p_.status_frame(link_))) return;
+      } else if (e.has_record_request()) {
+        p_.on_record_request(*this, e.record_request());
+        if (!link_.is_open()) return;
       }
       // Anything else (a newer client's message) is ignored.
     }
@@ -77,6 +98,7 @@ class PoseProtocol::PoseSession final : public Session {
 
   bool wants(v1::Stream s) const { return streams_[static_cast<std::size_t>(s)]; }
   Link& link() { return link_; }
+  std::uint64_t id() const { return id_; }
 
   /// Whether a pose of `stream` at `t` is due under the subscription's rate bound
   /// (and if so, counts it as sent).
@@ -119,6 +141,7 @@ class PoseProtocol::PoseSession final : public Session {
 
   PoseProtocol& p_;
   Link& link_;
+  std::uint64_t id_;
   proto::FrameDecoder decoder_{kMaxClientFrameBytes};
   std::bitset<16> streams_;
   double max_rate_hz_ = 0;
@@ -135,7 +158,7 @@ PoseProtocol::PoseProtocol(std::string software_version, double status_period_s,
 PoseProtocol::~PoseProtocol() = default;
 
 std::unique_ptr<Session> PoseProtocol::open(Link& link) {
-  auto s = std::make_unique<PoseSession>(*this, link);
+  auto s = std::make_unique<PoseSession>(*this, link, next_session_id_++);
   sessions_.push_back(s.get());
   return s;
 }
@@ -144,6 +167,46 @@ Frame PoseProtocol::last_words(const std::string& reason) const {
   v1::Envelope e;
   e.mutable_goodbye()->set_reason(reason);
   return make_frame(e);
+}
+
+void PoseProtocol::on_record_request(PoseSession& session, const v1::RecordRequest& request) {
+  RecordCommand c;
+  std::string refused;
+  switch (request.action()) {
+    case v1::RecordRequest::ACTION_START:
+      c.action = RecordCommand::Action::kStart;
+      c.directory = request.directory();
+      break;
+    case v1::RecordRequest::ACTION_STOP:
+      c.action = RecordCommand::Action::kStop;
+      break;
+    default:
+      refused = "RecordRequest.action: " + std::to_string(request.action()) +
+                " is not START (1) or STOP (2)";
+  }
+  if (refused.empty() && !record_handler_)
+    refused = "this server does not record (only `geoposed run` does)";
+  if (!refused.empty()) {
+    RecordOutcome o;
+    o.error = refused;
+    reply(session.id(), request.request_id(), o);
+    return;
+  }
+  record_handler_(std::move(c), session.id(), request.request_id());
+}
+
+void PoseProtocol::reply(std::uint64_t session_id, std::uint64_t request_id,
+                         const RecordOutcome& outcome) {
+  const auto it = std::find_if(sessions_.begin(), sessions_.end(),
+                               [&](const PoseSession* s) { return s->id() == session_id; });
+  if (it == sessions_.end()) return;  // the client went away
+  v1::Envelope e;
+  v1::RecordReply& r = *e.mutable_record_reply();
+  r.set_request_id(request_id);
+  r.set_ok(outcome.ok);
+  r.set_error(outcome.error);
+  if (outcome.recording) fill(*r.mutable_recording(), *outcome.recording);
+  (*it)->link().send(make_frame(e));
 }
 
 v1::Envelope PoseProtocol::hello() const {
@@ -204,6 +267,7 @@ Frame PoseProtocol::status_frame(const Link& link) const {
       m.set_tracking_losses(x->tracking_losses);
       m.set_images_skipped(x->images_skipped);
     }
+    if (status_->recording) fill(*s.mutable_recording(), *status_->recording);
   }
   if (last_fix_) {
     s.set_fix_quality(static_cast<v1::GnssQuality>(static_cast<int>(last_fix_->quality)));

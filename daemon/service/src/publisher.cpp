@@ -27,13 +27,19 @@ struct CalibrationItem {
   CameraCalibration calibration;
   std::string name;
 };
-using Item =
-    std::variant<Geodetic, PoseEstimate, GnssFix, CalibrationItem, StatusReport, PublisherLimits>;
+/// The answer to one client's RecordRequest, back from the record handler.
+struct ReplyItem {
+  std::uint64_t session_id = 0, request_id = 0;
+  RecordOutcome outcome;
+};
+using Item = std::variant<Geodetic, PoseEstimate, GnssFix, CalibrationItem, StatusReport,
+                          PublisherLimits, ReplyItem>;
 
 /// Whether an item is a message published to clients (numbered), not an instruction.
 bool is_published_message(const Item& item) {
   return !std::holds_alternative<StatusReport>(item) &&
-         !std::holds_alternative<PublisherLimits>(item);
+         !std::holds_alternative<PublisherLimits>(item) &&
+         !std::holds_alternative<ReplyItem>(item);
 }
 
 // The transport's endpoints, in this order.
@@ -68,7 +74,15 @@ struct Publisher::Impl {
                                  [this] {
                                    handover.stop_serving();  // nothing drains it from here
                                    drain();
-                                 }}) {}
+                                 }}) {
+    if (cfg.record_handler)
+      pose.set_record_handler(
+          [this](RecordCommand c, std::uint64_t session_id, std::uint64_t request_id) {
+            cfg.record_handler(std::move(c), [this, session_id, request_id](RecordOutcome o) {
+              push(ReplyItem{session_id, request_id, std::move(o)});
+            });
+          });
+  }
 
   static TransportConfig transport_config(const PublisherConfig& c) {
     TransportConfig t;
@@ -167,6 +181,8 @@ struct Publisher::Impl {
   }
 
   void handle(StatusReport& s, std::uint64_t) { pose.set_status(std::move(s)); }
+
+  void handle(ReplyItem& r, std::uint64_t) { pose.reply(r.session_id, r.request_id, r.outcome); }
 
   void handle(PublisherLimits& l, std::uint64_t) {
     gpsd.set_rate_hz(l.gpsd_rate_hz);

@@ -58,7 +58,8 @@ TEST(ConfigReloader, AppliesRuntimeValuesAndOnlyReportsTheRest) {
   ASSERT_TRUE(r.loaded) << r.error;
   EXPECT_TRUE(r.log_level_changed);
   EXPECT_EQ(join_or_nothing(r.applied), "logging.level info -> debug, service.client_queue");
-  EXPECT_EQ(join_or_nothing(r.needs_restart), "service.socket, devices/calibration/origin/fusion");
+  EXPECT_EQ(join_or_nothing(r.needs_restart),
+            "service.socket, devices/calibration/origin/fusion/slam/record");
   const Configuration& now = reloader.running();
   EXPECT_EQ(now.service.log_level, "debug");
   EXPECT_EQ(now.service.publisher.client_queue_frames, 128u);
@@ -69,7 +70,7 @@ TEST(ConfigReloader, AppliesRuntimeValuesAndOnlyReportsTheRest) {
   const ReloadResult again = reloader.reload();
   EXPECT_TRUE(again.applied.empty());
   EXPECT_EQ(join_or_nothing(again.needs_restart),
-            "service.socket, devices/calibration/origin/fusion");
+            "service.socket, devices/calibration/origin/fusion/slam/record");
 }
 
 TEST(ConfigReloader, AnOverriddenSocketNeedsNoRestart) {

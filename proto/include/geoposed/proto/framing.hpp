@@ -14,7 +14,7 @@
 namespace geoposed::proto {
 
 inline constexpr std::uint32_t kProtocolMajor = 1;
-inline constexpr std::uint32_t kProtocolMinor = 1;  ///< 1: Status.mag_calibration, .slam; Pose.validity, .v_covariance
+inline constexpr std::uint32_t kProtocolMinor = 2;  ///< 1: Status.mag_calibration, .slam; Pose.validity, .v_covariance; 2: RecordRequest/RecordReply, Status.recording
 inline constexpr std::size_t kFrameHeaderBytes = 4;
 /// Largest payload either side may send (1 MiB).
 inline constexpr std::uint32_t kMaxFrameBytes = 1u << 20;

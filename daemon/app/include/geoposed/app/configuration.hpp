@@ -5,7 +5,7 @@
 // its top-level keys against the sections the modules read, and hands each module its
 // sections: service::read_service_config gets `service:` and `logging:`,
 // pipeline::read_pipeline_config gets `devices:`, `calibration:`, `origin:` and
-// `fusion:`. Any other top-level key is an error naming it and its line, as is every bad
+// `fusion:`, recorder::read_record_config `record:`. Any other top-level key is an error naming it and its line, as is every bad
 // value inside a section ("geoposed.yaml:12: KEY: what is wrong"). `geoposed run`,
 // `geoposed replay --config` and SIGHUP reloads all read the file through it.
 
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "geoposed/pipeline/pipeline_config.hpp"
+#include "geoposed/recorder/record_config.hpp"
 #include "geoposed/service/config.hpp"
 
 namespace geoposed::app {
@@ -21,8 +22,9 @@ namespace geoposed::app {
 struct Configuration {
   service::ServiceConfig service;
   pipeline::PipelineConfig pipeline;
+  recorder::RecordConfig record;  ///< `record:` (geoposed run's recordings)
   /// The sections that take effect only at a restart (devices, calibration, origin,
-  /// fusion) as YAML text, to tell whether a reload changed them.
+  /// fusion, slam, record) as YAML text, to tell whether a reload changed them.
   std::string restart_sections;
 };
 

@@ -25,7 +25,7 @@ struct ReloadResult {
   bool loaded = false;
   std::string error;                       ///< why not, when !loaded
   std::vector<std::string> applied;        ///< "logging.level info -> debug", "service.client_queue"
-  std::vector<std::string> needs_restart;  ///< "service.socket", "devices/calibration/origin/fusion"
+  std::vector<std::string> needs_restart;  ///< "service.socket", "devices/calibration/origin/fusion/slam/record"
   bool log_level_changed = false;
 };
 

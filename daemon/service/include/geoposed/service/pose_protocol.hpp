@@ -10,7 +10,8 @@
 // hand-over; the latest origin and calibration are latched (a client subscribing later
 // gets them first); a client sending a frame over kMaxClientFrameBytes or one that is
 // not an Envelope is disconnected (counted as an error); messages of a newer protocol
-// minor are ignored. Loop thread only, except subscribed(), which any thread may read.
+// minor are ignored; every RecordRequest gets exactly one RecordReply (to its client,
+// while it is connected). Loop thread only, except subscribed(), which any thread may read.
 // Knows nothing of sockets: it speaks through each client's Link.
 
 #include <atomic>
@@ -71,6 +72,14 @@ class PoseProtocol final : public Protocol {
   /// Uptime in Status counts from here.
   void set_start_time(Clock::time_point t) { start_time_ = t; }
 
+  /// A client's RecordRequest goes to `handler` with the client's session id and the
+  /// request id; its answer comes back through reply(). Without one, requests are refused.
+  using RecordRequestHandler =
+      std::function<void(RecordCommand, std::uint64_t session_id, std::uint64_t request_id)>;
+  void set_record_handler(RecordRequestHandler handler) { record_handler_ = std::move(handler); }
+  /// Sends the RecordReply to session `session_id` if it is still open.
+  void reply(std::uint64_t session_id, std::uint64_t request_id, const RecordOutcome& outcome);
+
   /// Sends Status to the STATUS subscribers when due; returns when it is next due.
   Clock::time_point on_timer(Clock::time_point now);
 
@@ -82,6 +91,7 @@ class PoseProtocol final : public Protocol {
   friend class PoseSession;
 
   Frame status_frame(const Link& link) const;
+  void on_record_request(PoseSession& session, const v1::RecordRequest& request);
   v1::Envelope hello() const;
   /// `f` to every subscriber of `stream`; `pose_t`: a pose, subject to rate bounds.
   void broadcast(v1::Stream stream, const Frame& f, std::optional<TimestampNs> pose_t = {});
@@ -99,6 +109,8 @@ class PoseProtocol final : public Protocol {
   Clock::time_point start_time_ = Clock::now();
   std::optional<Clock::time_point> next_status_;
   std::atomic<std::uint32_t> subscribed_{0};
+  RecordRequestHandler record_handler_;
+  std::uint64_t next_session_id_ = 1;
 };
 
 }  // namespace geoposed::service

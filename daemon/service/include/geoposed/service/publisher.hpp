@@ -34,6 +34,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -45,6 +46,42 @@
 #include "geoposed/core/pose_estimate.hpp"
 
 namespace geoposed::service {
+
+/// The service's recording in a status or a record reply (proto RecordingStatus).
+struct RecordingReport {
+  struct Stream {
+    std::string name;  ///< "imu0", ...
+    std::uint64_t rows = 0, offered = 0, dropped = 0;
+  };
+  bool active = false;
+  std::string directory;
+  std::vector<Stream> streams;
+  std::uint64_t images = 0, dropped = 0;
+  double duration_s = 0;
+  std::string error;       ///< the write error that stopped it
+  std::string stopped_by;  ///< why it ended; empty while active
+};
+
+/// A client's RecordRequest (proto README, "Recording").
+struct RecordCommand {
+  enum class Action { kStart, kStop };
+  Action action = Action::kStart;
+  std::string directory;  ///< start: the session directory; empty: the configured one
+};
+
+/// What became of a RecordCommand.
+struct RecordOutcome {
+  bool ok = false;
+  std::string error;  ///< why not, when !ok
+  std::optional<RecordingReport> recording;
+};
+
+/// Handles a RecordCommand: called on the publisher's loop thread, so it must not wait
+/// (hand the command to a thread of your own); it calls `reply` exactly once, from any
+/// thread, and the publisher sends the RecordReply to the client that asked (if it is
+/// still connected).
+using RecordHandler =
+    std::function<void(RecordCommand command, std::function<void(RecordOutcome)> reply)>;
 
 struct PublisherConfig {
   /// The pose socket; empty: none (a gpsd endpoint only), unless one is socket-activated.
@@ -72,6 +109,9 @@ struct PublisherConfig {
   double gpsd_rate_hz = 10.0;    ///< TPV/ATT/NMEA rate bound (pose time)
   double status_period_s = 1.0;  ///< Status to STATUS subscribers
   std::string software_version = "0";
+  /// Answers the clients' RecordRequests (`geoposed run`); empty: they are refused with
+  /// "this server does not record".
+  RecordHandler record_handler;
 };
 
 /// The pipeline's status, for Status messages (the publisher adds its own counters).
@@ -108,6 +148,7 @@ struct StatusReport {
   std::vector<Sensor> sensors;
   std::optional<MagCalibrationReport> mag_calibration;  ///< with online calibration only
   std::optional<SlamReport> slam;                       ///< when SLAM runs
+  std::optional<RecordingReport> recording;             ///< when the service can record
 };
 
 /// The limits that may change while the publisher runs (SIGHUP reload).
