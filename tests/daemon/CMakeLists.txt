@@ -42,9 +42,9 @@ target_link_libraries(run_latency_bench PRIVATE geoposed::client geoposed::core
 target_include_directories(run_latency_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../drivers)
 
 # daemon/app: the one configuration loader, SIGHUP reloads, the status provider of run
-# and replay.
+# and replay, run's recorder (ServiceRecorder).
 geoposed_test(app_tests SOURCES app/configuration_test.cpp app/reload_test.cpp
-  app/status_test.cpp app/calibration_store_test.cpp
+  app/status_test.cpp app/calibration_store_test.cpp app/service_recorder_test.cpp
   LIBS geoposed::app geoposed::simulate nlohmann_json::nlohmann_json)
 target_compile_definitions(app_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")

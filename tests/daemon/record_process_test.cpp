@@ -341,7 +341,7 @@ TEST_F(ServiceRecording, RecordsOnRequestAndTheReplayMatchesTheLiveTrack) {
   RunResult r = ctl({"record", "stop"});  // nothing to stop yet
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("record stop: not recording"), std::string::npos) << r.err;
-  json st = status();
+  json st = wait_status([](const json& s) { return s.contains("recording"); }, 5000);
   ASSERT_TRUE(st.contains("recording")) << st.dump();
   EXPECT_FALSE(st["recording"]["active"].get<bool>());
 
@@ -434,6 +434,41 @@ TEST_F(ServiceRecording, RecordsOnRequestAndTheReplayMatchesTheLiveTrack) {
   EXPECT_GT(both, live.size() * 9 / 10);  // the track at the IMU rate
   EXPECT_LE(worst_m, 1e-3);
   EXPECT_LE(worst_deg, 0.01);
+}
+
+// A full disk (/dev/full behind imu0/data.csv) ends the service's recording: the error
+// names the file in the log and in status, and the service goes on publishing poses.
+TEST_F(ServiceRecording, ADiskErrorEndsTheRecordingAndTheServiceGoesOn) {
+  auto server = start_service(8, "record: {}\n");
+  PoseCollector collector(rig_.socket());
+  const fs::path out = rig_.dir() / "full";
+  fs::create_directories(out / "imu0");
+  fs::create_symlink("/dev/full", out / "imu0/data.csv");
+  RunResult r = ctl({"record", "start", "--out", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  rig_.start();
+  const json st = wait_status(
+      [](const json& s) {
+        return s.contains("recording") && s["recording"].value("stopped_by", "") != "";
+      },
+      15000);
+  ASSERT_TRUE(st.contains("recording")) << st.dump();
+  EXPECT_FALSE(st["recording"]["active"].get<bool>()) << st.dump();
+  ASSERT_EQ(st["recording"].value("stopped_by", ""), "write error") << st.dump();
+  EXPECT_NE(st["recording"]["error"].get<std::string>().find(
+                "imu0/data.csv: write failed: No space left on device"),
+            std::string::npos)
+      << st.dump();
+  EXPECT_TRUE(wait_for_log(*server, "ended by a write error", 5000)) << server->err();
+  // The service goes on: poses keep coming after the error.
+  const std::size_t before = collector.poses().size();
+  ASSERT_TRUE(rig_.wait_finished(30000));
+  const std::size_t after = collector.poses().size();
+  EXPECT_GT(after, before + 200) << before << " poses before the error was seen";
+  r = ctl({"record", "stop"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("not recording (the last recording"), std::string::npos) << r.err;
+  EXPECT_EQ(server->stop(SIGTERM), 0) << server->err();
 }
 
 }  // namespace

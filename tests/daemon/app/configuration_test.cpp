@@ -63,7 +63,7 @@ TEST(Configuration, AnEmptyFileHasTheDefaults) {
 TEST(Configuration, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of("servce:\n  socket: /x\n"),
             "g.yaml:1: servce: unknown key (top level: service, logging, devices, calibration, "
-            "origin, fusion, slam)");
+            "origin, fusion, slam, record)");
   EXPECT_EQ(error_of("service:\n  socket: /a\n  sokcet_mode: \"0660\"\n"),
             "g.yaml:3: service.sokcet_mode: unknown key");
   EXPECT_EQ(error_of("fusion:\n  history_s: -1\n"), "g.yaml:2: fusion.history_s: must be > 0");
@@ -74,6 +74,35 @@ TEST(Configuration, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of("origin: {latitude_deg: 47, longitude_deg: 15}\n"),
             "g.yaml:1: origin.height_m: missing");
   EXPECT_NE(error_of("service: [\n").find("g.yaml:"), std::string::npos);
+}
+
+TEST(Configuration, TheRecordSectionIsReadAndCheckedKeyByKey) {
+  const Configuration none = parse_configuration("# nothing\n", "g.yaml");
+  EXPECT_FALSE(none.record.given);
+  EXPECT_FALSE(none.record.start);
+  const Configuration c = parse_configuration(
+      "record:\n  directory: /var/lib/geoposed/recordings\n  start: true\n"
+      "  max_duration_s: 3600\n  queue: 1024\n",
+      "g.yaml");
+  EXPECT_TRUE(c.record.given);
+  EXPECT_EQ(c.record.directory, "/var/lib/geoposed/recordings");
+  EXPECT_TRUE(c.record.start);
+  EXPECT_EQ(c.record.max_duration_s, 3600.0);
+  EXPECT_EQ(c.record.queue, 1024u);
+  EXPECT_NE(c.restart_sections.find("record:"), std::string::npos);  // a reload says restart
+  EXPECT_TRUE(parse_configuration("record:\n", "g.yaml").record.given);
+  EXPECT_EQ(error_of("record:\n  directory: /r\n  strat: true\n"),
+            "g.yaml:3: record.strat: unknown key");
+  EXPECT_EQ(error_of("record:\n  directory: recordings\n"),
+            "g.yaml:2: record.directory: must be an absolute path");
+  EXPECT_EQ(error_of("record:\n  start: yes please\n").substr(0, 22), "g.yaml:2: record.start");
+  EXPECT_EQ(error_of("record:\n  start: true\n"),
+            "g.yaml:2: record.start: true needs record.directory (where the recording started "
+            "with the service goes)");
+  EXPECT_EQ(error_of("record: {directory: /r, max_duration_s: 0}\n"),
+            "g.yaml:1: record.max_duration_s: must be > 0");
+  EXPECT_EQ(error_of("record:\n  queue: 10\n").substr(0, 22), "g.yaml:2: record.queue");
+  EXPECT_EQ(error_of("record: /r\n"), "g.yaml:1: record: expected a mapping");
 }
 
 TEST(Configuration, AFileThatCannotBeReadIsNamed) {

@@ -1,6 +1,7 @@
 // PoseProtocol without sockets: each session talks to a RecordingLink. Hello, the
 // latched origin and calibration, per-subscription rate bounds, Status with the
-// publisher's counters, DropNotice, malformed input, the status timer.
+// publisher's counters, DropNotice, malformed input, the status timer, RecordRequest
+// (refused without a recorder, handed to it with the asking session, replied to that one).
 
 #include "geoposed/service/pose_protocol.hpp"
 
@@ -198,6 +199,104 @@ TEST(PoseProtocol, DropNoticeSaysHowManyAndMalformedInputClosesForAnError) {
   p.set_origin({0, 0, 0}, 1);
   p.publish(pose(0), 2);  // no longer in the broadcast
   EXPECT_EQ(c.link.frames.size(), 1u);  // the hello only
+}
+
+v1::Envelope record_request(v1::RecordRequest::Action action, std::uint64_t id,
+                            const std::string& dir = "") {
+  v1::Envelope e;
+  e.mutable_record_request()->set_action(action);
+  e.mutable_record_request()->set_request_id(id);
+  e.mutable_record_request()->set_directory(dir);
+  return e;
+}
+
+TEST(PoseProtocol, RecordRequestsWithoutARecorderAreRefusedWithAReply) {
+  PoseProtocol p("0", 1.0, fixed_counters);  // replay: no record handler
+  TestClient c(p);
+  c.take();
+  c.send(record_request(v1::RecordRequest::ACTION_START, 7, "/tmp/x"));
+  const auto e = c.take();
+  ASSERT_EQ(e.size(), 1u);
+  ASSERT_TRUE(e[0].has_record_reply());
+  EXPECT_EQ(e[0].record_reply().request_id(), 7u);
+  EXPECT_FALSE(e[0].record_reply().ok());
+  EXPECT_NE(e[0].record_reply().error().find("does not record"), std::string::npos);
+  EXPECT_EQ(e[0].sequence(), 0u);  // per-connection
+  EXPECT_TRUE(c.link.is_open());
+}
+
+TEST(PoseProtocol, RecordRequestsGoToTheHandlerAndRepliesToTheClientThatAsked) {
+  PoseProtocol p("0", 1.0, fixed_counters);
+  struct Asked {
+    RecordCommand command;
+    std::uint64_t session, request;
+  };
+  std::vector<Asked> asked;
+  p.set_record_handler([&](RecordCommand c, std::uint64_t s, std::uint64_t r) {
+    asked.push_back({std::move(c), s, r});
+  });
+  TestClient a(p), b(p);
+  a.take();
+  b.take();
+  a.send(record_request(v1::RecordRequest::ACTION_START, 1, "/data/walk"));
+  b.send(record_request(v1::RecordRequest::ACTION_STOP, 2));
+  b.send(record_request(v1::RecordRequest::ACTION_UNSPECIFIED, 3));  // refused at once
+  ASSERT_EQ(asked.size(), 2u);
+  EXPECT_EQ(asked[0].command.action, RecordCommand::Action::kStart);
+  EXPECT_EQ(asked[0].command.directory, "/data/walk");
+  EXPECT_EQ(asked[1].command.action, RecordCommand::Action::kStop);
+  EXPECT_NE(asked[0].session, asked[1].session);
+  auto eb = b.take();
+  ASSERT_EQ(eb.size(), 1u);
+  EXPECT_FALSE(eb[0].record_reply().ok());
+  EXPECT_EQ(eb[0].record_reply().request_id(), 3u);
+  EXPECT_NE(eb[0].record_reply().error().find("RecordRequest.action"), std::string::npos);
+
+  RecordOutcome ok;
+  ok.ok = true;
+  ok.recording = RecordingReport{};
+  ok.recording->active = true;
+  ok.recording->directory = "/data/walk";
+  ok.recording->streams.push_back({"imu0", 10, 12, 2});
+  p.reply(asked[0].session, asked[0].request, ok);
+  const auto ea = a.take();
+  ASSERT_EQ(ea.size(), 1u);
+  const v1::RecordReply& r = ea[0].record_reply();
+  EXPECT_TRUE(r.ok());
+  EXPECT_EQ(r.request_id(), 1u);
+  EXPECT_TRUE(r.recording().active());
+  EXPECT_EQ(r.recording().directory(), "/data/walk");
+  ASSERT_EQ(r.recording().streams_size(), 1);
+  EXPECT_EQ(r.recording().streams(0).dropped(), 2u);
+  EXPECT_TRUE(b.take().empty());  // only the client that asked
+
+  b.link.close("gone", false);  // a reply for a client that left goes nowhere
+  p.reply(asked[1].session, asked[1].request, ok);
+  EXPECT_TRUE(a.take().empty());
+}
+
+TEST(PoseProtocol, StatusCarriesTheRecording) {
+  PoseProtocol p("0", 1.0, fixed_counters);
+  StatusReport st;
+  st.recording = RecordingReport{};
+  st.recording->directory = "/data/walk";
+  st.recording->error = "/data/walk/imu0/data.csv: write failed: No space left on device";
+  st.recording->stopped_by = "write error";
+  p.set_status(st);
+  TestClient c(p);
+  c.take();
+  v1::Envelope req;
+  req.mutable_status_request();
+  c.send(req);
+  const auto e = c.take();
+  ASSERT_EQ(e.size(), 1u);
+  ASSERT_TRUE(e[0].status().has_recording());
+  EXPECT_FALSE(e[0].status().recording().active());
+  EXPECT_EQ(e[0].status().recording().stopped_by(), "write error");
+  EXPECT_NE(e[0].status().recording().error().find("No space left"), std::string::npos);
+  p.set_status(StatusReport{});  // replay: no recorder, no recording in Status
+  c.send(req);
+  EXPECT_FALSE(c.take()[0].status().has_recording());
 }
 
 TEST(PoseProtocol, LastWordsAreAGoodbyeWithTheReason) {
