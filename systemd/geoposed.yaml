@@ -70,6 +70,16 @@ calibration:
 #   init: {assume_forward: false, gsf_max_sigma_deg: 15}
 #   history_s: 2
 
+# Recordings while the service runs (docs/recording.md, "While the service runs"):
+# `geoposectl record start [--out DIR]` / `geoposectl record stop`. Under the systemd unit
+# only the state directory is writable (another place needs ReadWritePaths=, docs/service.md).
+# With cam0, this section makes `run` decode the frames so that recordings hold them.
+record:
+  directory: /var/lib/geoposed/recordings   # where recordings without --out go
+  # start: false          # true: a recording starts with the service
+  # max_duration_s: 3600  # a recording stops by itself after this long
+  # queue: 8192           # samples waiting for the disk before they are dropped (counted)
+
 # SLAM's camera poses back into the filter (docs/slam.md, "Feedback"); replay only for
 # now (no camera driver). The values shown are the defaults.
 # slam:

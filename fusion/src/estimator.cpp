@@ -440,11 +440,18 @@ void Estimator::add_mag(const MagSample& m) {
     initializer_.add_mag(c, declination_for_mag());
     return;
   }
-  const Eigen::Vector3d up_B = history_.back().state.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
+  // The attitude at the sample's own time: the newest entry at or before it. In time
+  // order that is the newest entry; a sample that arrives behind a later IMU sample (live:
+  // the drivers' threads race into one queue) gets the same one, so the calibration fit
+  // and the measurement do not depend on the arrival order (docs/fusion.md, "Time").
+  std::size_t at = history_.size() - 1;
+  while (at > 0 && history_[at].imu.t_ns > m.t_ns) --at;
+  const FilterState& st_at = history_[at].state;
+  const Eigen::Vector3d up_B = st_at.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
   if (calibrating) {
     const double tilt_sigma = std::sqrt(std::max(
-        history_.back().state.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() -
-            yaw_variance(history_.back().state),
+        st_at.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() -
+            yaw_variance(st_at),
         1e-6));
     const bool was_converged = mag_cal_.converged();
     if (mag_cal_.add(m.m_B, up_B, std::max(tilt_sigma, 0.01)))

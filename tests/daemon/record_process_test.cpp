@@ -404,7 +404,8 @@ TEST_F(ServiceRecording, RecordsOnRequestAndTheReplayMatchesTheLiveTrack) {
                        "--no-slam", "--imu-poses"});
   ASSERT_EQ(rp.exit_code, 0) << rp.err;
   const std::map<std::int64_t, Pose> live = collector.poses();
-  std::size_t both = 0;
+  std::size_t both = 0, differing = 0;
+  std::string differ_times;
   double worst_m = 0, worst_deg = 0;
   std::int64_t worst_t = 0;
   const std::vector<StampedPose> track = read_tum(replayed / "filter.tum");
@@ -422,6 +423,10 @@ TEST_F(ServiceRecording, RecordsOnRequestAndTheReplayMatchesTheLiveTrack) {
     if (it == live.end()) continue;
     ++both;
     const double d = (it->second.p - p.pose.p).norm(), a = angle_deg(it->second.q, p.pose.q);
+    // Beyond filter.tum's 9 decimals (0.5 nm per axis): a pose that is not the same.
+    if (d > 1e-8 || a > 1e-6) {
+      if (differing++ < 5) differ_times += " " + std::to_string(p.t_ns);
+    }
     if (d > worst_m) worst_t = p.t_ns;
     worst_m = std::max(worst_m, d);
     worst_deg = std::max(worst_deg, a);
@@ -430,7 +435,8 @@ TEST_F(ServiceRecording, RecordsOnRequestAndTheReplayMatchesTheLiveTrack) {
             << "), worst " << worst_m * 1e3 << " mm (at " << worst_t << "), " << worst_deg
             << " deg; " << live_only << " live poses not in filter.tum (" << first_live_only
             << " .. " << last_live_only << "), filter.tum " << track.size() << " rows from "
-            << (track.empty() ? 0 : track.front().t_ns) << "\n";
+            << (track.empty() ? 0 : track.front().t_ns) << "; " << differing
+            << " poses differ beyond the file's precision (" << differ_times << " )\n";
   EXPECT_GT(both, live.size() * 9 / 10);  // the track at the IMU rate
   EXPECT_LE(worst_m, 1e-3);
   EXPECT_LE(worst_deg, 0.01);

@@ -1,7 +1,7 @@
 // Fuzz harness: the service's configuration file (what `geoposed run --config` and
 // `replay --config` read), through the one loader (app::parse_configuration): the
-// service/logging sections and the pipeline sections (devices, calibration, origin,
-// fusion), each module handed its own.
+// service/logging sections, the pipeline sections (devices, calibration, origin,
+// fusion, slam) and record, each module handed its own.
 //
 // Invariant: any text either loads or is rejected with an InputError (which names the
 // file, and the line where there is one); no other exception, no crash.

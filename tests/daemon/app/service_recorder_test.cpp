@@ -12,6 +12,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <future>
+#include <iostream>
 #include <mutex>
 #include <thread>
 
@@ -98,6 +99,11 @@ TEST(ServiceRecorder, StartsAndStopsOnRequestAndRecordsWhatIsOfferedMeanwhile) {
   o = ask(r, RecordCommand::Action::kStart, "relative/dir");
   EXPECT_FALSE(o.ok);
   EXPECT_EQ(o.error, "relative/dir: not an absolute path");
+
+  o = ask(r, RecordCommand::Action::kStart, "/proc/geoposed-cannot-be-made");
+  EXPECT_FALSE(o.ok);
+  EXPECT_NE(o.error.find("/proc/geoposed-cannot-be-made"), std::string::npos) << o.error;
+  std::cerr << "a directory that cannot be made: " << o.error << "\n";
 
   const fs::path out = dir / "walk";
   o = ask(r, RecordCommand::Action::kStart, out.string());
