@@ -450,8 +450,7 @@ void Estimator::add_mag(const MagSample& m) {
   const Eigen::Vector3d up_B = st_at.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
   if (calibrating) {
     const double tilt_sigma = std::sqrt(std::max(
-        st_at.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() -
-            yaw_variance(st_at),
+        st_at.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() - yaw_variance(st_at),
         1e-6));
     const bool was_converged = mag_cal_.converged();
     if (mag_cal_.add(m.m_B, up_B, std::max(tilt_sigma, 0.01)))

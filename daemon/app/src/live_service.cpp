@@ -4,8 +4,8 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <opencv2/core/mat.hpp>
 #include <cstdlib>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <vector>
 
@@ -182,8 +182,9 @@ struct LiveService::Impl {
       if (on) names += (names.empty() ? "" : " ") + std::string(name);
     ro.devices = names;
     if (c.pipeline.devices.cam0 && !c.record.given)
-      spdlog::info("cam0 is not recorded by geoposectl record (no record: section: its frames "
-                   "are not decoded)");
+      spdlog::info(
+          "cam0 is not recorded by geoposectl record (no record: section: its frames are "
+          "not decoded)");
     recorder = std::make_unique<ServiceRecorder>(std::move(ro));
   }
 

@@ -159,8 +159,10 @@ service::RecordOutcome ServiceRecorder::begin(const std::string& requested) {
   fs::path dir = requested;
   if (dir.empty()) {
     if (options_.config.directory.empty())
-      return refused("no directory: give one (geoposectl record start --out DIR) or set "
-                     "record.directory in " + options_.config_file.string());
+      return refused(
+          "no directory: give one (geoposectl record start --out DIR) or set "
+          "record.directory in " +
+          options_.config_file.string());
     const fs::path base = fs::path(options_.config.directory) / recording_name(unix_now_ns());
     dir = base;
     for (int n = 2; fs::exists(dir); ++n) dir = base.string() + "-" + std::to_string(n);
@@ -205,8 +207,8 @@ service::RecordOutcome ServiceRecorder::end(const std::string& why) {
   if (!current_) {
     const service::RecordingReport last = report();
     if (!last.error.empty() && !last.directory.empty())
-      return refused("not recording (the last recording, " + last.directory + ", ended: " +
-                     last.error + ")");
+      return refused("not recording (the last recording, " + last.directory +
+                     ", ended: " + last.error + ")");
     return refused("not recording");
   }
   {
@@ -224,8 +226,10 @@ service::RecordOutcome ServiceRecorder::end(const std::string& why) {
     spdlog::info("recording into {} stopped ({}): {} rows, {} images, {} dropped in {:.1f} s",
                  r.directory, why, rows, r.images, r.dropped, duration_s);
   else
-    spdlog::error("recording into {} ended by a write error after {} rows: {}; the service "
-                  "goes on", r.directory, rows, r.error);
+    spdlog::error(
+        "recording into {} ended by a write error after {} rows: {}; the service "
+        "goes on",
+        r.directory, rows, r.error);
   current_.reset();
   {
     std::lock_guard lock(mutex_);
@@ -239,9 +243,9 @@ service::RecordOutcome ServiceRecorder::end(const std::string& why) {
 
 void ServiceRecorder::refresh_report() {
   if (!current_) return;
-  service::RecordingReport r = report_of(
-      current_->stats(), current_dir_,
-      std::chrono::duration<double>(Clock::now() - started_at_).count());
+  service::RecordingReport r =
+      report_of(current_->stats(), current_dir_,
+                std::chrono::duration<double>(Clock::now() - started_at_).count());
   r.active = true;
   std::lock_guard lock(mutex_);
   report_ = std::move(r);

@@ -38,8 +38,7 @@ using Item = std::variant<Geodetic, PoseEstimate, GnssFix, CalibrationItem, Stat
 /// Whether an item is a message published to clients (numbered), not an instruction.
 bool is_published_message(const Item& item) {
   return !std::holds_alternative<StatusReport>(item) &&
-         !std::holds_alternative<PublisherLimits>(item) &&
-         !std::holds_alternative<ReplyItem>(item);
+         !std::holds_alternative<PublisherLimits>(item) && !std::holds_alternative<ReplyItem>(item);
 }
 
 // The transport's endpoints, in this order.

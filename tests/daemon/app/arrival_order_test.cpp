@@ -106,8 +106,8 @@ TEST(ArrivalOrder, AMagnetometerSampleBehindALaterImuSampleChangesOnlyThatPose) 
   // Those the estimator used (it decimates the magnetometer: fusion.magnetometer.max_rate_hz).
   EXPECT_GT(changed, 0);
   std::cerr << "arrival order: " << changed << " of 24 late magnetometer samples changed the "
-            << "pose at the IMU sample they came behind (worst " << worst_changed_m * 1e3
-            << " mm, " << worst_changed_deg << " deg), and nothing after it\n";
+            << "pose at the IMU sample they came behind (worst " << worst_changed_m * 1e3 << " mm, "
+            << worst_changed_deg << " deg), and nothing after it\n";
 }
 
 }  // namespace

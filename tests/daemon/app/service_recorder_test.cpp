@@ -23,8 +23,8 @@ namespace geoposed::app {
 namespace {
 
 using service::RecordCommand;
-using service::RecordOutcome;
 using service::RecordingReport;
+using service::RecordOutcome;
 namespace fs = std::filesystem;
 
 ServiceRecorderOptions options(const std::string& directory = "") {
@@ -117,7 +117,8 @@ TEST(ServiceRecorder, StartsAndStopsOnRequestAndRecordsWhatIsOfferedMeanwhile) {
   EXPECT_NE(o.error.find("already recording into " + out.string()), std::string::npos);
   for (int i = 1; i <= 100; ++i) r.offer(imu(i));
   r.offer(CameraFrame{});  // a frame without its image is not recorded (run decodes to record)
-  const RecordingReport during = wait_report(r, [](const auto& x) { return rows(x, "imu0") == 100; });
+  const RecordingReport during =
+      wait_report(r, [](const auto& x) { return rows(x, "imu0") == 100; });
   EXPECT_TRUE(during.active);
   EXPECT_EQ(rows(during, "imu0"), 100u);
 

@@ -49,13 +49,13 @@ class Recording;
 namespace geoposed::app {
 
 struct ServiceRecorderOptions {
-  recorder::RecordConfig config;  ///< the `record:` section
+  recorder::RecordConfig config;      ///< the `record:` section
   std::filesystem::path config_file;  ///< named in errors ("set record.directory in FILE")
   /// session.yaml's contents for a new recording (recording_metadata); may throw
   /// InputError (cam0 without calibration), which refuses the start.
   std::function<SessionMetadata()> metadata;
-  std::string devices;  ///< "gnss0 imu0 mag0", for the log
-  bool sync = true;     ///< syncfs at each flush (SessionRecorderConfig::sync)
+  std::string devices;                     ///< "gnss0 imu0 mag0", for the log
+  bool sync = true;                        ///< syncfs at each flush (SessionRecorderConfig::sync)
   std::chrono::milliseconds refresh{100};  ///< the control thread's period
 };
 
@@ -81,8 +81,7 @@ class ServiceRecorder {
 
   /// A client's request (called on the publisher's loop): queued for the control thread,
   /// which calls `reply` once.
-  void request(service::RecordCommand command,
-               std::function<void(service::RecordOutcome)> reply);
+  void request(service::RecordCommand command, std::function<void(service::RecordOutcome)> reply);
   /// The current recording, or the last one; active = false and no directory when none
   /// ran yet.
   service::RecordingReport report() const;

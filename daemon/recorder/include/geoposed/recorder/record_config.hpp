@@ -18,9 +18,9 @@
 namespace geoposed::recorder {
 
 struct RecordConfig {
-  bool given = false;      ///< the file has a `record:` section
-  std::string directory;   ///< record.directory: new recordings go under it; empty: none
-  bool start = false;      ///< record.start: one starts with the service
+  bool given = false;     ///< the file has a `record:` section
+  std::string directory;  ///< record.directory: new recordings go under it; empty: none
+  bool start = false;     ///< record.start: one starts with the service
   std::optional<double> max_duration_s;  ///< record.max_duration_s: then it stops by itself
   std::size_t queue = 8192;  ///< record.queue: samples waiting for the disk (then dropped)
 };
