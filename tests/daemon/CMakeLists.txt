@@ -46,7 +46,7 @@ target_include_directories(run_latency_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 geoposed_test(app_tests SOURCES app/configuration_test.cpp app/reload_test.cpp
   app/status_test.cpp app/calibration_store_test.cpp app/service_recorder_test.cpp
   app/arrival_order_test.cpp
-  LIBS geoposed::app geoposed::simulate nlohmann_json::nlohmann_json)
+  LIBS geoposed::app geoposed::simulate nlohmann_json::nlohmann_json opencv_core)
 target_compile_definitions(app_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 

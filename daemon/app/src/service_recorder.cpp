@@ -1,5 +1,6 @@
 #include "geoposed/app/service_recorder.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <ctime>
@@ -194,7 +195,7 @@ service::RecordOutcome ServiceRecorder::begin(const std::string& requested) {
   active_.store(true, std::memory_order_release);
   spdlog::info("recording {} into {}{}", options_.devices, dir.string(),
                options_.config.max_duration_s
-                   ? " for at most " + std::to_string(*options_.config.max_duration_s) + " s"
+                   ? fmt::format(" for at most {} s", *options_.config.max_duration_s)
                    : "");
   refresh_report();
   service::RecordOutcome o;

@@ -1,6 +1,7 @@
 // app::ServiceRecorder, the recorder of `geoposed run`, without devices or sockets: requests
 // answered once each (start, already recording, stop, not recording, a directory holding a
-// session, no directory configured), offered samples written and counted, nothing taken
+// session, no directory configured), offered samples written and counted (camera frames
+// with their images), nothing taken
 // while no recording runs, record.max_duration_s, record.start, and a write error that
 // ends the recording (kept in report() with the file named) while the recorder goes on.
 // Waits are on the reply or the report, each with a bound.
@@ -15,6 +16,8 @@
 #include <iostream>
 #include <mutex>
 #include <thread>
+
+#include <opencv2/core/mat.hpp>
 
 #include "geoposed/core/session_reader.hpp"
 #include "temp_dir.hpp"
@@ -149,6 +152,38 @@ TEST(ServiceRecorder, StartsAndStopsOnRequestAndRecordsWhatIsOfferedMeanwhile) {
   o = ask(r, RecordCommand::Action::kStart, (dir / "late").string());
   EXPECT_FALSE(o.ok);
   EXPECT_EQ(o.error, "the service is stopping");
+}
+
+TEST(ServiceRecorder, CameraFramesAreRecordedWithTheirImages) {
+  testing::TempDir dir;
+  ServiceRecorderOptions opt = options();
+  opt.metadata = [] {
+    SessionMetadata m;
+    m.origin = Geodetic{47.0, 15.0, 300.0};
+    CameraCalibration cam;
+    cam.fu = cam.fv = 100;
+    cam.pu = cam.pv = 8;
+    cam.width = cam.height = 16;
+    cam.rate_hz = 10;
+    m.calibration.cam0 = cam;
+    return m;
+  };
+  ServiceRecorder r(opt);
+  r.start();
+  const fs::path out = dir / "cam";
+  ASSERT_TRUE(ask(r, RecordCommand::Action::kStart, out.string()).ok);
+  const cv::Mat image(16, 16, CV_8UC1, cv::Scalar(128));
+  for (int i = 0; i < 3; ++i)
+    r.offer(CameraFrame{1'000'000'000 + i * 100'000'000LL, static_cast<std::uint64_t>(i), {}},
+            image);
+  const RecordOutcome o = ask(r, RecordCommand::Action::kStop);
+  ASSERT_TRUE(o.ok) << o.error;
+  EXPECT_EQ(o.recording->images, 3u);
+  EXPECT_EQ(rows(*o.recording, "cam0"), 3u);
+  std::size_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(out / "cam0/data"))
+    pngs += e.path().extension() == ".png";
+  EXPECT_EQ(pngs, 3u);
 }
 
 TEST(ServiceRecorder, RecordStartBeginsUnderTheDirectoryAndMaxDurationEndsIt) {
