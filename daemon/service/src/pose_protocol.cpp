@@ -197,6 +197,9 @@ void PoseProtocol::on_record_request(PoseSession& session, const v1::RecordReque
 
 void PoseProtocol::reply(std::uint64_t session_id, std::uint64_t request_id,
                          const RecordOutcome& outcome) {
+  // The latched status follows at once (the next periodic one would be up to a period
+  // late): a `status` right after `record stop` shows the stopped recording.
+  if (outcome.recording && status_) status_->recording = outcome.recording;
   const auto it = std::find_if(sessions_.begin(), sessions_.end(),
                                [&](const PoseSession* s) { return s->id() == session_id; });
   if (it == sessions_.end()) return;  // the client went away

@@ -227,6 +227,9 @@ TEST(PoseProtocol, RecordRequestsWithoutARecorderAreRefusedWithAReply) {
 
 TEST(PoseProtocol, RecordRequestsGoToTheHandlerAndRepliesToTheClientThatAsked) {
   PoseProtocol p("0", 1.0, fixed_counters);
+  StatusReport st;
+  st.recording = RecordingReport{};  // none yet
+  p.set_status(st);
   struct Asked {
     RecordCommand command;
     std::uint64_t session, request;
@@ -269,6 +272,13 @@ TEST(PoseProtocol, RecordRequestsGoToTheHandlerAndRepliesToTheClientThatAsked) {
   ASSERT_EQ(r.recording().streams_size(), 1);
   EXPECT_EQ(r.recording().streams(0).dropped(), 2u);
   EXPECT_TRUE(b.take().empty());  // only the client that asked
+  v1::Envelope req;  // the status follows the reply at once
+  req.mutable_status_request();
+  b.send(req);
+  const auto sb = b.take();
+  ASSERT_EQ(sb.size(), 1u);
+  EXPECT_TRUE(sb[0].status().recording().active());
+  EXPECT_EQ(sb[0].status().recording().directory(), "/data/walk");
 
   b.link.close("gone", false);  // a reply for a client that left goes nowhere
   p.reply(asked[1].session, asked[1].request, ok);

@@ -77,7 +77,8 @@ class PoseProtocol final : public Protocol {
   using RecordRequestHandler =
       std::function<void(RecordCommand, std::uint64_t session_id, std::uint64_t request_id)>;
   void set_record_handler(RecordRequestHandler handler) { record_handler_ = std::move(handler); }
-  /// Sends the RecordReply to session `session_id` if it is still open.
+  /// Sends the RecordReply to session `session_id` if it is still open; the recording it
+  /// carries replaces the latched status's.
   void reply(std::uint64_t session_id, std::uint64_t request_id, const RecordOutcome& outcome);
 
   /// Sends Status to the STATUS subscribers when due; returns when it is next due.
