@@ -1,6 +1,7 @@
 #include "geoposed/fusion/yaw_gsf.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "geoposed/fusion/so3.hpp"
@@ -68,7 +69,7 @@ YawGsf::TiltCorrection YawGsf::tilt_correction(const Eigen::Quaterniond& q_WB,
     f_W.y() += w_z * v_EN->x();
   }
   const Eigen::Vector3d up_B = q_WB.conjugate() * f_W.normalized();
-  return {(s.a_B / f).cross(up_B), gain};
+  return {(s.a_B / f).cross(up_B), gain, k_a};
 }
 
 double YawGsf::turn_gate() const {
@@ -84,8 +85,7 @@ Eigen::Vector3d YawGsf::tilt_corrected_rate(const Eigen::Quaterniond& q_WB,
   const TiltCorrection c = tilt_correction(q_WB, v_EN, s);
   const Eigen::Vector3d w = s.w_B - b_tilt + c.gain * c.e;
   if (config_.tilt_gain_per_s > 0.0 && config_.tilt_bias_gain_per_s2 > 0.0 && c.gain > 0.0)
-    b_tilt -= config_.tilt_bias_gain_per_s2 * (c.gain / config_.tilt_gain_per_s) * turn_gate() *
-              dt * c.e;
+    b_tilt -= config_.tilt_bias_gain_per_s2 * c.k_a * c.k_a * turn_gate() * dt * c.e;
   return w;
 }
 
@@ -175,6 +175,21 @@ void YawGsf::add_velocity(TimestampNs t_ns, const Eigen::Vector2d& z, const Eige
     }
     started_ = true;
     return;
+  }
+  // A velocity no model explains (multipath, a receiver's glitch) is not evidence for
+  // any yaw: skipped. (Found: one such velocity at 8 m/s moved a car's confident bank, and
+  // its b_up, 45 deg off; its yaw reset took a right filter there, street-drive car.)
+  if (config_.outlier_nis > 0.0) {
+    double min_d2 = std::numeric_limits<double>::infinity();
+    for (const Model& m : models_) {
+      const Eigen::Vector2d y = z - m.v;
+      const Eigen::Matrix2d S = m.P.topLeftCorner<2, 2>() + R;
+      min_d2 = std::min(min_d2, y.dot(S.inverse() * y));
+    }
+    if (min_d2 > config_.outlier_nis) {
+      ++outliers_;
+      return;
+    }
   }
   std::array<double, kModels> likelihood{};
   double total = 0.0;

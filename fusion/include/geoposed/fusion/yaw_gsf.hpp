@@ -57,7 +57,9 @@ struct YawGsfConfig {
   /// proportional gain alone leaves as a tilt error b / k_p (0.02 rad/s at 0.3/s: 3.8 deg,
   /// i.e. 0.65 m/s^2 of gravity read as horizontal acceleration). 0.0225 = (k_p / 2)^2,
   /// critically damped. 0: off. Each model (and before the start the tilt-only attitude)
-  /// has its own, de-weighted with the proportional gain and as
+  /// has its own, de-weighted always by the longitudinal acceleration (k_a^2, as the
+  /// proportional gain is once a bias is set: a car pulling away with an uncorrected gyro
+  /// otherwise learned its acceleration as a bias, street-drive car yaw 2.3 -> 6.3 deg) and as
   /// (1 - |w_up| / tilt_bias_turn_limit_rad_s)^2 by the turn rate about W up, low-passed
   /// over tilt_bias_turn_tau_s: in a steady turn an integral makes every model's tilt agree
   /// with its own centripetal term, whatever its yaw, and the bank stops telling the models
@@ -74,6 +76,13 @@ struct YawGsfConfig {
   /// The bank runs this far behind the newest IMU sample, so that a GNSS velocity that
   /// arrives up to this late is applied at its own time.
   double max_delay_s = 0.5;
+  /// A velocity whose normalised innovation squared exceeds this for every model is an
+  /// outlier and skipped (0: none skipped, the default). Tried at 18.4 (chi-square(2) at
+  /// 0.9999): it fixed street-drive car seed 25 (one velocity moved the confident bank 45
+  /// deg and its reset took a right filter there) but skipped the velocities of a car's
+  /// first accelerations, which every model mispredicts before the bank has converged:
+  /// street-drive phone yaw 1.0 -> 5.8 deg, raw-iio 3.2 -> 12.3 (held-out 21-30). Off.
+  double outlier_nis = 0.0;
 };
 
 class YawGsf {
@@ -110,6 +119,8 @@ class YawGsf {
   double yaw_rate_bias() const;
   const std::array<double, kModels>& weights() const { return weights_; }
   int updates() const { return updates_; }
+  /// Velocities skipped as outliers (config outlier_nis).
+  int outliers() const { return outliers_; }
 
  private:
   struct Model {
@@ -126,6 +137,7 @@ class YawGsf {
   struct TiltCorrection {
     Eigen::Vector3d e = Eigen::Vector3d::Zero();
     double gain = 0.0;
+    double k_a = 0.0;  ///< the longitudinal-acceleration factor (1 none, 0 at the limit)
   };
   TiltCorrection tilt_correction(const Eigen::Quaterniond& q_WB, const Eigen::Vector2d* v_EN,
                                  const ImuSample& s) const;
@@ -153,6 +165,7 @@ class YawGsf {
   std::array<Model, kModels> models_{};
   std::array<double, kModels> weights_{};
   int updates_ = 0;
+  int outliers_ = 0;
   Eigen::Vector3d b_g_ = Eigen::Vector3d::Zero(), b_a_ = Eigen::Vector3d::Zero();
   std::deque<std::pair<TimestampNs, Eigen::Vector2d>> recent_v_;  ///< velocities, newest last
   double accel_h_ = 0.0;  ///< GNSS horizontal acceleration (tilt de-weighting)
