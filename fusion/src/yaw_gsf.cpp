@@ -174,6 +174,20 @@ void YawGsf::add_velocity(TimestampNs t_ns, const Eigen::Vector2d& z, const Eige
       weights_[k] = 1.0 / kModels;
     }
     started_ = true;
+    last_velocity_t_ = t_ns;
+    return;
+  }
+  const bool after_gap = config_.max_velocity_gap_s > 0.0 && last_velocity_t_ &&
+                         to_seconds(t_ns - *last_velocity_t_) > config_.max_velocity_gap_s;
+  last_velocity_t_ = t_ns;
+  if (after_gap) {
+    for (Model& m : models_) {
+      m.v = z;
+      m.P.topRows<2>().setZero();
+      m.P.leftCols<2>().setZero();
+      m.P.topLeftCorner<2, 2>() = R;
+    }
+    ++restarts_;
     return;
   }
   // A velocity no model explains (multipath, a receiver's glitch) is not evidence for

@@ -111,6 +111,63 @@ TEST(YawGsf, TheTiltIntegralRemovesAGyroBiasNormalToGravity) {
   EXPECT_LT(with, 0.3 * std::numbers::pi / 180.0);
 }
 
+TEST(YawGsf, AVelocityAfterAnOutageRestartsTheVelocitiesNotTheYaw) {
+  // A converged bank, then 25 s without GNSS velocity while the IMU (accelerometer bias
+  // 0.1 m/s^2) goes on: the models' velocities drift by metres per second. The first
+  // velocity after the outage is that drift, not evidence for a yaw: the step it makes in
+  // the bank's yaw.
+  SensorSetup sensors = consumer_sensors();
+  sensors.b_a0 = Eigen::Vector3d(0.1, -0.08, 0.0);
+  sensors.bias_walk = false;
+  Trajectory traj;
+  traj.radius_m = 8.0;
+  traj.omega = 0.2;
+  const Scenario sc = make_scenario(traj, sensors, 90.0, 11);
+  const auto yaw_change_over_outage = [&](const YawGsfConfig& cfg, int* restarts) {
+    YawGsf gsf(cfg);
+    gsf.set_tilt(sc.imu.front().a_B);
+    const TimestampNs t0 = sc.imu.front().t_ns;
+    const auto in_outage = [&](TimestampNs t) {
+      const double s = to_seconds(t - t0);
+      return s > 50.0 && s < 75.0;
+    };
+    std::size_t g = 0;
+    double before = 0.0, after = 0.0;
+    bool have_before = false, have_after = false;
+    for (std::size_t i = 0; i < sc.imu.size(); ++i) {
+      gsf.add_imu(sc.imu[i]);
+      while (g < sc.gnss.size() && sc.gnss[g].t_ns <= sc.imu[i].t_ns) {
+        const GnssMeasurement& m = sc.gnss[g++];
+        if (!m.velocity || in_outage(m.t_ns)) continue;
+        const bool first_after = !have_after && to_seconds(m.t_ns - t0) >= 75.0;
+        if (first_after) {
+          before = yaw_error(gsf.q_WB(), sc.truth[i].q_WB);
+          have_before = true;
+        }
+        gsf.add_velocity(m.t_ns, m.velocity->v_WA.head<2>(), m.velocity->cov_W.topLeftCorner<2, 2>());
+        if (first_after) {
+          after = yaw_error(gsf.q_WB(), sc.truth[i].q_WB);
+          have_after = true;
+        }
+      }
+    }
+    *restarts = gsf.velocity_restarts();
+    EXPECT_TRUE(have_before && have_after);
+    return std::fabs(wrap_angle(after - before));
+  };
+  int restarts = 0, no_restarts = 0;
+  const double with = yaw_change_over_outage(YawGsfConfig{}, &restarts);
+  YawGsfConfig off;
+  off.max_velocity_gap_s = 0.0;
+  const double without = yaw_change_over_outage(off, &no_restarts);
+  RecordProperty("yaw_step_with_deg", std::to_string(with * 180.0 / std::numbers::pi));
+  RecordProperty("yaw_step_without_deg", std::to_string(without * 180.0 / std::numbers::pi));
+  EXPECT_EQ(restarts, 1);
+  EXPECT_EQ(no_restarts, 0);
+  EXPECT_LT(with, 0.1 * std::numbers::pi / 180.0);  // velocities restarted, yaw untouched
+  EXPECT_GT(without, 1.0 * std::numbers::pi / 180.0);
+}
+
 TEST(YawGsf, StaysUncertainWithoutAcceleration) {
   // At rest yaw is unobservable from velocity: the bank must not pretend otherwise.
   Trajectory traj;

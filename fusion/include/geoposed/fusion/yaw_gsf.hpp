@@ -76,6 +76,13 @@ struct YawGsfConfig {
   /// The bank runs this far behind the newest IMU sample, so that a GNSS velocity that
   /// arrives up to this late is applied at its own time.
   double max_delay_s = 0.5;
+  /// A velocity more than this after the previous one (a GNSS outage) restarts the
+  /// models' velocities from it (their yaws, yaw-rate biases and weights kept) instead of
+  /// updating them: after an outage the velocity error is the IMU's drift integrated over
+  /// it, not evidence for a yaw (street-drive's 25 s outage: the first velocity after it
+  /// moved a car's confident bank 38-45 deg through its b_up, and the reset took a right
+  /// filter there). 0: never.
+  double max_velocity_gap_s = 3.0;
   /// A velocity whose normalised innovation squared exceeds this for every model is an
   /// outlier and skipped (0: none skipped, the default). Tried at 18.4 (chi-square(2) at
   /// 0.9999): it fixed street-drive car seed 25 (one velocity moved the confident bank 45
@@ -121,6 +128,8 @@ class YawGsf {
   int updates() const { return updates_; }
   /// Velocities skipped as outliers (config outlier_nis).
   int outliers() const { return outliers_; }
+  /// Velocities after a gap that restarted the models' velocities (max_velocity_gap_s).
+  int velocity_restarts() const { return restarts_; }
 
  private:
   struct Model {
@@ -166,6 +175,8 @@ class YawGsf {
   std::array<double, kModels> weights_{};
   int updates_ = 0;
   int outliers_ = 0;
+  std::optional<TimestampNs> last_velocity_t_;  ///< of the last velocity used
+  int restarts_ = 0;
   Eigen::Vector3d b_g_ = Eigen::Vector3d::Zero(), b_a_ = Eigen::Vector3d::Zero();
   std::deque<std::pair<TimestampNs, Eigen::Vector2d>> recent_v_;  ///< velocities, newest last
   double accel_h_ = 0.0;  ///< GNSS horizontal acceleration (tilt de-weighting)
