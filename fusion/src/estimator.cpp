@@ -18,23 +18,11 @@
 namespace geoposed::fusion {
 namespace {
 
-/// ZYX yaw of q_WB (about W up, counter-clockwise from East).
-double yaw_of(const Eigen::Quaterniond& q_WB) {
-  const Eigen::Matrix3d R = q_WB.toRotationMatrix();
-  return std::atan2(R(1, 0), R(0, 0));
-}
-
 /// The rotation about W up that takes q_from's attitude nearest to q_to's: the yaw of
 /// q_to q_from^-1 (exact when their tilts agree) [rad].
 double yaw_between(const Eigen::Quaterniond& q_to, const Eigen::Quaterniond& q_from) {
   const Eigen::Matrix3d E = (q_to * q_from.conjugate()).toRotationMatrix();
   return std::atan2(E(1, 0), E(0, 0));
-}
-
-/// Variance of the filter's yaw: the body-frame orientation error along world up.
-double yaw_variance(const FilterState& st) {
-  const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
-  return u.dot(st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) * u);
 }
 
 /// The gain projection of an unaligned start (FilterAux::yaw_held): every error but the

@@ -1,5 +1,7 @@
 #include "geoposed/fusion/state.hpp"
 
+#include <cmath>
+
 #include "geoposed/fusion/so3.hpp"
 
 namespace geoposed::fusion {
@@ -40,6 +42,16 @@ Eigen::Matrix3d body_orientation_covariance(const Eigen::Quaterniond& q_WB,
   // q_true = Exp_W(e_W) q = q Exp(R^T e_W): e_B = R^T e_W.
   const Eigen::Matrix3d R = q_WB.toRotationMatrix();
   return R.transpose() * sigma_W * R;
+}
+
+double yaw_of(const Eigen::Quaterniond& q_WB) {
+  const Eigen::Matrix3d R = q_WB.toRotationMatrix();
+  return std::atan2(R(1, 0), R(0, 0));
+}
+
+double yaw_variance(const FilterState& st) {
+  const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
+  return u.dot(st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) * u);
 }
 
 }  // namespace geoposed::fusion

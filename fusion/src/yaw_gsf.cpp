@@ -1,7 +1,6 @@
 #include "geoposed/fusion/yaw_gsf.hpp"
 
 #include <cmath>
-#include <limits>
 #include <numbers>
 
 #include "geoposed/fusion/so3.hpp"
@@ -81,18 +80,20 @@ double YawGsf::turn_gate() const {
 
 Eigen::Vector3d YawGsf::tilt_corrected_rate(const Eigen::Quaterniond& q_WB,
                                             const Eigen::Vector2d* v_EN, const ImuSample& s,
-                                            double dt, Eigen::Vector3d& b_tilt) const {
+                                            double dt, double gate,
+                                            Eigen::Vector3d& b_tilt) const {
   const TiltCorrection c = tilt_correction(q_WB, v_EN, s);
   const Eigen::Vector3d w = s.w_B - b_tilt + c.gain * c.e;
   if (config_.tilt_gain_per_s > 0.0 && config_.tilt_bias_gain_per_s2 > 0.0 && c.gain > 0.0)
-    b_tilt -= config_.tilt_bias_gain_per_s2 * c.k_a * c.k_a * turn_gate() * dt * c.e;
+    b_tilt -= config_.tilt_bias_gain_per_s2 * c.k_a * c.k_a * gate * dt * c.e;
   return w;
 }
 
 void YawGsf::propagate_tilt(const ImuSample& s, double dt) {
   const double alpha = std::min(dt / std::max(config_.tilt_bias_turn_tau_s, 1e-3), 1.0);
   turn_rate_lp_ += alpha * ((q_t_ * (s.w_B - b_tilt_)).z() - turn_rate_lp_);
-  q_t_ = (q_t_ * quat_exp(tilt_corrected_rate(q_t_, nullptr, s, dt, b_tilt_) * dt)).normalized();
+  q_t_ = (q_t_ * quat_exp(tilt_corrected_rate(q_t_, nullptr, s, dt, turn_gate(), b_tilt_) * dt))
+             .normalized();
 }
 
 void YawGsf::propagate(const ImuSample& raw) {
@@ -113,9 +114,10 @@ void YawGsf::propagate(const ImuSample& raw) {
   const double qy = config_.yaw_noise_rad_s * config_.yaw_noise_rad_s * dt;
   const bool with_bias = config_.yaw_rate_bias_sigma_rad_s > 0.0;
   const double qb = with_bias ? config_.yaw_rate_bias_walk * config_.yaw_rate_bias_walk * dt : 0.0;
+  const double gate = turn_gate();  // (one turn rate for every model)
   for (Model& m : models_) {
-    m.q_WB =
-        (m.q_WB * quat_exp(tilt_corrected_rate(m.q_WB, &m.v, s, dt, m.b_tilt) * dt)).normalized();
+    m.q_WB = (m.q_WB * quat_exp(tilt_corrected_rate(m.q_WB, &m.v, s, dt, gate, m.b_tilt) * dt))
+                 .normalized();
     if (m.b_up != 0.0)
       m.q_WB = (Eigen::AngleAxisd(-m.b_up * dt, Eigen::Vector3d::UnitZ()) * m.q_WB).normalized();
     const Eigen::Vector3d u = m.q_WB * s.a_B;  // specific force in W
@@ -189,21 +191,6 @@ void YawGsf::add_velocity(TimestampNs t_ns, const Eigen::Vector2d& z, const Eige
     }
     ++restarts_;
     return;
-  }
-  // A velocity no model explains (multipath, a receiver's glitch) is not evidence for
-  // any yaw: skipped. (Found: one such velocity at 8 m/s moved a car's confident bank, and
-  // its b_up, 45 deg off; its yaw reset took a right filter there, street-drive car.)
-  if (config_.outlier_nis > 0.0) {
-    double min_d2 = std::numeric_limits<double>::infinity();
-    for (const Model& m : models_) {
-      const Eigen::Vector2d y = z - m.v;
-      const Eigen::Matrix2d S = m.P.topLeftCorner<2, 2>() + R;
-      min_d2 = std::min(min_d2, y.dot(S.inverse() * y));
-    }
-    if (min_d2 > config_.outlier_nis) {
-      ++outliers_;
-      return;
-    }
   }
   std::array<double, kModels> likelihood{};
   double total = 0.0;

@@ -10,17 +10,10 @@ namespace {
 
 constexpr double kDeg = 180.0 / M_PI;
 
-double yaw_deg(const Eigen::Quaterniond& q_WB) {
-  const Eigen::Matrix3d R = q_WB.toRotationMatrix();
-  return std::atan2(R(1, 0), R(0, 0)) * kDeg;
-}
+double yaw_deg(const Eigen::Quaterniond& q_WB) { return fusion::yaw_of(q_WB) * kDeg; }
 
-/// The filter's yaw sigma: its body-frame orientation error along world up [deg].
 double yaw_sigma_deg(const fusion::FilterState& st) {
-  using fusion::ErrorIndex;
-  const Eigen::Vector3d u = st.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
-  const double var = u.dot(st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) * u);
-  return std::sqrt(std::max(var, 0.0)) * kDeg;
+  return std::sqrt(std::max(fusion::yaw_variance(st), 0.0)) * kDeg;
 }
 
 }  // namespace

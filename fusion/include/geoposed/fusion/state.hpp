@@ -80,4 +80,10 @@ inline void symmetrize(ErrorCovariance& P) { P = (0.5 * (P + P.transpose())).eva
 Eigen::Matrix3d body_orientation_covariance(const Eigen::Quaterniond& q_WB,
                                             const Eigen::Matrix3d& sigma_W);
 
+/// ZYX yaw of q_WB (about W up, counter-clockwise from East) [rad].
+double yaw_of(const Eigen::Quaterniond& q_WB);
+
+/// Variance of the filter's yaw: its body-frame orientation error along world up [rad^2].
+double yaw_variance(const FilterState& st);
+
 }  // namespace geoposed::fusion

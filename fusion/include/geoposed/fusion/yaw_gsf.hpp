@@ -83,13 +83,6 @@ struct YawGsfConfig {
   /// moved a car's confident bank 38-45 deg through its b_up, and the reset took a right
   /// filter there). 0: never.
   double max_velocity_gap_s = 3.0;
-  /// A velocity whose normalised innovation squared exceeds this for every model is an
-  /// outlier and skipped (0: none skipped, the default). Tried at 18.4 (chi-square(2) at
-  /// 0.9999): it fixed street-drive car seed 25 (one velocity moved the confident bank 45
-  /// deg and its reset took a right filter there) but skipped the velocities of a car's
-  /// first accelerations, which every model mispredicts before the bank has converged:
-  /// street-drive phone yaw 1.0 -> 5.8 deg, raw-iio 3.2 -> 12.3 (held-out 21-30). Off.
-  double outlier_nis = 0.0;
 };
 
 class YawGsf {
@@ -126,8 +119,6 @@ class YawGsf {
   double yaw_rate_bias() const;
   const std::array<double, kModels>& weights() const { return weights_; }
   int updates() const { return updates_; }
-  /// Velocities skipped as outliers (config outlier_nis).
-  int outliers() const { return outliers_; }
   /// Velocities after a gap that restarted the models' velocities (max_velocity_gap_s).
   int velocity_restarts() const { return restarts_; }
 
@@ -151,9 +142,10 @@ class YawGsf {
   TiltCorrection tilt_correction(const Eigen::Quaterniond& q_WB, const Eigen::Vector2d* v_EN,
                                  const ImuSample& s) const;
   /// The gyro rate less the tilt loop's integral b_tilt, plus its proportional
-  /// correction; advances b_tilt by the integral gain (turn-rate gated).
+  /// correction; advances b_tilt by the integral gain times `gate` (turn_gate()).
   Eigen::Vector3d tilt_corrected_rate(const Eigen::Quaterniond& q_WB, const Eigen::Vector2d* v_EN,
-                                      const ImuSample& s, double dt, Eigen::Vector3d& b_tilt) const;
+                                      const ImuSample& s, double dt, double gate,
+                                      Eigen::Vector3d& b_tilt) const;
   /// The integral gain's factor from the low-passed turn rate (1 straight, 0 turning).
   double turn_gate() const;
   /// Propagates the shared tilt-only attitude q_t_ and its integral b_tilt_ by one sample.
@@ -174,7 +166,6 @@ class YawGsf {
   std::array<Model, kModels> models_{};
   std::array<double, kModels> weights_{};
   int updates_ = 0;
-  int outliers_ = 0;
   std::optional<TimestampNs> last_velocity_t_;  ///< of the last velocity used
   int restarts_ = 0;
   Eigen::Vector3d b_g_ = Eigen::Vector3d::Zero(), b_a_ = Eigen::Vector3d::Zero();
