@@ -24,7 +24,9 @@ FusionTrace::FusionTrace(const std::filesystem::path& path) : path_(path), out_(
           "gsf_started,gsf_yaw_deg,gsf_yaw_sigma_deg,gsf_max_weight,gsf_updates,gsf_yaw_rate_bias_deg_s,"
           "mag_converged,mag_samples,mag_observable_axes,mag_hard_iron_x_uT,"
           "mag_hard_iron_y_uT,mag_hard_iron_z_uT,mag_field_norm_uT,"
-          "mag_headings_accepted,mag_headings_rejected,yaw_resets,b_g_z,b_a_x,b_a_y,b_a_z\n";
+          "mag_headings_accepted,mag_headings_rejected,yaw_resets,b_g_z,b_a_x,b_a_y,b_a_z,"
+          "p_U_m,v_U_mps,p_U_sigma_m,v_U_sigma_mps,b_a_U_mps2,b_a_U_sigma_mps2,c_U_m,c_U_sigma_m,"
+          "q_WB_w,q_WB_x,q_WB_y,q_WB_z,tilt_sigma_deg\n";
   out_ << std::setprecision(10);
 }
 
@@ -55,9 +57,26 @@ void FusionTrace::add(const GnssFix& fix, const fusion::Estimator& e) {
        << n.mag_heading.rejected_gate + n.mag_heading.rejected_precheck << ',' << n.yaw_resets;
   if (running) {
     const fusion::NominalState& x = e.state().x;
-    out_ << ',' << x.b_g.z() << ',' << x.b_a.x() << ',' << x.b_a.y() << ',' << x.b_a.z();
+    const fusion::ErrorCovariance& P = e.state().P;
+    using fusion::ErrorIndex;
+    // The accelerometer bias along W up (the vertical channel's bias), and its sigma.
+    const Eigen::Vector3d u_B = x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
+    const double var_ba_U =
+        u_B.dot(P.block<3, 3>(ErrorIndex::kBa, ErrorIndex::kBa) * u_B);
+    const auto sd = [](double var) { return std::sqrt(std::max(var, 0.0)); };
+    out_ << ',' << x.b_g.z() << ',' << x.b_a.x() << ',' << x.b_a.y() << ',' << x.b_a.z() << ','
+         << x.p_WB.z() << ',' << x.v_WB.z() << ','
+         << sd(P(ErrorIndex::kP + 2, ErrorIndex::kP + 2)) << ','
+         << sd(P(ErrorIndex::kV + 2, ErrorIndex::kV + 2)) << ',' << u_B.dot(x.b_a) << ','
+         << sd(var_ba_U) << ',' << x.c_gnss_U << ','
+         << sd(P(ErrorIndex::kGnssBiasU, ErrorIndex::kGnssBiasU)) << ',' << x.q_WB.w() << ','
+         << x.q_WB.x() << ',' << x.q_WB.y() << ',' << x.q_WB.z() << ','
+         << std::sqrt(std::max(P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() -
+                                   fusion::yaw_variance(e.state()),
+                               0.0)) *
+                kDeg;
   } else {
-    out_ << ",,,,";
+    out_ << ",,,,,,,,,,,,,,,,,";
   }
   out_ << '\n';
   ++rows_;
