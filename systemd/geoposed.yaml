@@ -80,9 +80,13 @@ record:
   # max_duration_s: 3600  # a recording stops by itself after this long
   # queue: 8192           # samples waiting for the disk before they are dropped (counted)
 
-# SLAM's camera poses back into the filter (docs/slam.md, "Feedback"); replay only for
-# now (no camera driver). The values shown are the defaults.
+# SLAM (docs/service.md, "SLAM in the service"): with cam0 configured and calibrated, run
+# runs it on its own thread; frames it cannot take in time are dropped (counted in status).
+# Its camera poses can go back into the filter (docs/slam.md, "Feedback"). The values shown
+# are the defaults.
 # slam:
+#   enabled: true
+#   queue_frames: 8              # frames waiting for SLAM at most (run); more are dropped
 #   feedback: false
 #   feedback_mode: orientation   # or pose (with the filter's covariance added)
 #   feedback_delay_s: 0.5        # applied at frame time + this (below fusion.history_s)

@@ -9,6 +9,12 @@ target_compile_definitions(pipeline_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 add_subdirectory(service)
 
+# SLAM in the live pipeline (issues 12, 14): frames with their images through LivePipeline's
+# SLAM thread; equal to replay's camera_live.tum without drops; a slow SLAM drops frames
+# while the filter's output is unchanged; feedback applied live.
+geoposed_test(live_slam_tests SOURCES live_slam_test.cpp
+  LIBS geoposed::pipeline geoposed::simulate geoposed::images opencv_core)
+
 # `geoposed calibrate camera` on OpenCV's sample views (opencv-doc), its camchain read back.
 geoposed_test(calibrate_cli_tests SOURCES calibrate_cli_test.cpp
   LIBS geoposed::app geoposed::core nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)

@@ -264,11 +264,19 @@ TEST_F(RunProcess, AForeignStoredCalibrationIsNamedIgnoredAndShownInTheStatus) {
 
 // A configured camera that is not there (unplugged at start) does not stop the service:
 // the driver retries with backoff, the other devices are served, the status shows cam0.
+// Calibrated, the camera gets SLAM's thread: the status has SLAM's section (no frame yet).
+// (A process test with frames would need a V4L2 device: the fake camera is the driver's
+// injected syscall layer, in-process only; tests/daemon/live_slam_test.cpp feeds frames.)
 TEST_F(RunProcess, AMissingCameraIsRetriedWhileTheServiceRuns) {
   std::string config = rig_.config("info");
   const fs::path camera = rig_.dir() / "dev" / "video-unplugged";
   ASSERT_NE(config.find("devices:\n"), std::string::npos);
   config.replace(config.find("devices:\n"), 9, "devices:\n  cam0: " + camera.string() + "\n");
+  ASSERT_NE(config.find("calibration:\n"), std::string::npos);
+  config.replace(config.find("calibration:\n"), 13,
+                 "calibration:\n  cam0: {camera_model: pinhole, intrinsics: [400, 400, 320, 240], "
+                 "distortion_model: radtan, distortion_coeffs: [0, 0, 0, 0], resolution: [640, "
+                 "480], T_cam_imu: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}\n");
   write_file(rig_.dir() / "geoposed.yaml", config);
   Child server({GEOPOSED_BINARY, "run", "--config", (rig_.dir() / "geoposed.yaml").string()});
   ASSERT_TRUE(testing::wait_for_listening(rig_.socket(), 15000)) << server.err();
@@ -286,6 +294,13 @@ TEST_F(RunProcess, AMissingCameraIsRetriedWhileTheServiceRuns) {
   EXPECT_GT(st["sensors"]["imu0"]["rate_hz"].get<double>(), 0) << st.dump();
   EXPECT_NE(server.err().find("cam0: cannot open: " + camera.string() +
                               ": No such file or directory; retrying"),
+            std::string::npos)
+      << server.err();
+  ASSERT_TRUE(st.contains("slam")) << st.dump();
+  EXPECT_EQ(st["slam"]["state"], "initialising") << st.dump();
+  EXPECT_EQ(st["slam"]["frames"], 0) << st.dump();
+  EXPECT_EQ(st["slam"]["frames_dropped"], 0) << st.dump();
+  EXPECT_NE(server.err().find("SLAM on cam0 (at most 8 frames waiting; feedback off)"),
             std::string::npos)
       << server.err();
   EXPECT_EQ(server.stop(SIGTERM), 0) << server.err();

@@ -109,8 +109,30 @@ struct LiveService::Impl {
     lo.stage.pose_at_imu = true;  // body poses at the IMU rate (clients decimate: --max-rate)
     lo.sinks = {publishing.get()};
     lo.on_progress = [this] { notifier.watchdog(); };  // the fusion thread's progress
+    if (slam_wanted()) {
+      // SLAM on its own thread (docs/service.md, "SLAM in the service"): frames it cannot
+      // take in time are dropped and counted, the filter never waits for it.
+      pipeline::LiveSlamOptions so;
+      so.queue_frames = p.slam_queue_frames;
+      so.vision_only_start = !p.devices.gnss0;  // as replay: without a receiver, no priors
+      so.feedback = p.slam_feedback;
+      so.sinks = {publishing.get()};
+      so.warn = [](const std::string& m) { spdlog::warn("{}", m); };
+      lo.slam = so;
+    } else if (p.devices.cam0 && !p.slam_enabled) {
+      spdlog::info("SLAM off (slam.enabled: false): cam0's frames get the filter's camera pose");
+    }
     live = std::make_unique<pipeline::LivePipeline>(lo);
+    if (live->slam_running())
+      spdlog::info("SLAM on cam0 (at most {} frames waiting; feedback {})", p.slam_queue_frames,
+                   p.slam_feedback.enabled ? "on" : "off");
     live->start();
+  }
+
+  /// SLAM is asked for: cam0 configured and slam.enabled (it runs if cam0 is calibrated).
+  bool slam_wanted() const {
+    const pipeline::PipelineConfig& p = running().pipeline;
+    return p.devices.cam0.has_value() && p.slam_enabled;
   }
 
   void start() {
@@ -139,17 +161,23 @@ struct LiveService::Impl {
     start_pipeline();
     // Every sample goes to the recorder's tap (a no-op unless a recording runs), then to
     // the pipeline. cam0: frames go to the fusion stage (the filter's camera pose at each
-    // exposure is published); their images are decoded only when the configuration has a
-    // `record:` section (to record them; SLAM runs in replay only, so far).
+    // exposure is published) and, with SLAM, on to SLAM with their image; the images are
+    // decoded only when something uses them: SLAM, or a `record:` section (to record them).
     LiveDriverCallbacks cb;
     cb.on_sample = [this](Sample s) {
       recorder->offer(s);
       live->offer(std::move(s));
     };
-    if (dev.cam0 && running().record.given)
-      cb.on_image = [this](const CameraFrame& f, const cv::Mat& image) {
-        recorder->offer(f, image);
-        live->offer(f);
+    const bool record_images = running().record.given;
+    const bool slam_images = live->slam_running();
+    if (dev.cam0 && (record_images || slam_images))
+      cb.on_image = [this, record_images, slam_images](const CameraFrame& f,
+                                                       const cv::Mat& image) {
+        if (record_images) recorder->offer(f, image);
+        if (slam_images)
+          live->offer(f, std::make_shared<const cv::Mat>(image));  // shares the pixels
+        else
+          live->offer(f);
       };
     drivers = std::make_unique<LiveDrivers>(dev, options.config, std::move(cb));
     if (dev.cam0 && !cal.cam0)
@@ -183,8 +211,7 @@ struct LiveService::Impl {
     ro.devices = names;
     if (c.pipeline.devices.cam0 && !c.record.given)
       spdlog::info(
-          "cam0 is not recorded by geoposectl record (no record: section: its frames are "
-          "not decoded)");
+          "cam0 is not recorded by geoposectl record (no record: section)");
     recorder = std::make_unique<ServiceRecorder>(std::move(ro));
   }
 

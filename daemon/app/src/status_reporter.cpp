@@ -41,7 +41,7 @@ service::StatusReport StatusReporter::report(const pipeline::PipelineStatus& s,
     r.state = s.slam->state;
     r.frames = s.slam->frames;
     r.frames_tracked = s.slam->frames_tracked;
-    r.frames_dropped = 0;  // replay hands SLAM every frame (the queue waits)
+    r.frames_dropped = s.slam->frames_dropped;  // live: SLAM was behind (replay: 0, it waits)
     r.keyframes = s.slam->keyframes;
     r.map_points = s.slam->map_points;
     r.maps = s.slam->maps;
@@ -60,7 +60,10 @@ std::string StatusReporter::summary(const service::StatusReport& st) {
             (s.dropped ? fmt::format(" ({} dropped)", s.dropped) : "");
   if (st.mag_calibration)
     line += st.mag_calibration->converged ? ", mag calibrated" : ", mag calibrating";
-  if (st.slam) line += fmt::format(", SLAM {}, {} keyframes", st.slam->state, st.slam->keyframes);
+  if (st.slam)
+    line += fmt::format(", SLAM {}, {} keyframes", st.slam->state, st.slam->keyframes) +
+            (st.slam->frames_dropped ? fmt::format(" ({} frames dropped)", st.slam->frames_dropped)
+                                     : "");
   return line;
 }
 

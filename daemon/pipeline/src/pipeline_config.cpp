@@ -426,17 +426,24 @@ FusionTuning read_fusion(const YamlDoc& d, const YAML::Node& n) {
   return t;
 }
 
-SlamFeedbackConfig read_slam(const YamlDoc& d, const YAML::Node& n, double history_s,
-                             const YAML::Node* history_node) {
+void read_slam(const YamlDoc& d, const YAML::Node& n, double history_s,
+               const YAML::Node* history_node, PipelineConfig& pc) {
   constexpr double kDeg = std::numbers::pi / 180.0;
-  SlamFeedbackConfig c;
+  SlamFeedbackConfig& c = pc.slam_feedback;
   std::optional<YAML::Node> delay_node;
   d.each(n, "slam",
-         {"feedback", "feedback_mode", "feedback_delay_s", "feedback_period_s",
-          "feedback_sigma_deg", "feedback_sigma_m", "feedback_prior_share"},
+         {"enabled", "queue_frames", "feedback", "feedback_mode", "feedback_delay_s",
+          "feedback_period_s", "feedback_sigma_deg", "feedback_sigma_m", "feedback_prior_share"},
          [&](const std::string& key, const YAML::Node& v) {
            const std::string k = "slam." + key;
-           if (key == "feedback") {
+           if (key == "enabled") {
+             pc.slam_enabled = d.boolean(v, k);
+           } else if (key == "queue_frames") {
+             const double q = d.number(v, k);
+             if (!(q >= 1 && q <= 1000) || q != std::floor(q))
+               d.fail(v, k + ": must be a whole number from 1 to 1000");
+             pc.slam_queue_frames = static_cast<std::size_t>(q);
+           } else if (key == "feedback") {
              c.enabled = d.boolean(v, k);
            } else if (key == "feedback_mode") {
              const std::string name = d.string(v, k);
@@ -465,7 +472,6 @@ SlamFeedbackConfig read_slam(const YamlDoc& d, const YAML::Node& n, double histo
     d.fail(delay_node ? *delay_node : (history_node ? *history_node : n),
            fmt::format("slam.feedback_delay_s: {} s must be below fusion.history_s ({} s)",
                        to_seconds(c.delay_ns), history_s));
-  return c;
 }
 
 }  // namespace
@@ -519,8 +525,8 @@ PipelineConfig read_pipeline_config(const YamlDoc& d, const YamlSections& sectio
     const YAML::Node* fusion = given("fusion");
     const YAML::Node history =
         fusion && fusion->IsMap() ? (*fusion)["history_s"] : YAML::Node();
-    c.slam_feedback = read_slam(d, *v, c.fusion.history_s.value_or(fusion::EstimatorConfig{}.history_s),
-                                history ? &history : nullptr);
+    read_slam(d, *v, c.fusion.history_s.value_or(fusion::EstimatorConfig{}.history_s),
+              history ? &history : nullptr, c);
   }
   return c;
 }

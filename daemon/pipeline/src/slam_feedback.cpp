@@ -47,6 +47,14 @@ void FeedbackSchedule::expect(TimestampNs t_k) {
   ++counters_.frames;
 }
 
+bool FeedbackSchedule::withdraw(TimestampNs t_k) {
+  std::lock_guard lock(mutex_);
+  if (entries_.size() <= posted_ || entries_.back().t_k != t_k) return false;
+  entries_.pop_back();
+  --counters_.frames;
+  return true;
+}
+
 void FeedbackSchedule::post(TimestampNs t_k, std::optional<fusion::PoseMeasurement> m,
                             bool skipped) {
   {

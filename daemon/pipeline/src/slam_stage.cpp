@@ -58,11 +58,22 @@ struct SlamStage::Impl {
                        n == kSkipsReported ? "; further ones are counted, not reported" : ""));
   }
 
-  cv::Mat load(const CameraFrame& frame) {
+  cv::Mat load(const SlamFrameInput& in) {
+    const CameraFrame& frame = in.frame;
     const auto t0 = Clock::now();
     cv::Mat image;
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(frame.image_path, ec)) {
+    if (in.image) {  // in memory (live)
+      if (in.image->empty()) {
+        skip(frame, "unreadable", "an empty image");
+      } else if (in.image->cols != camera.width || in.image->rows != camera.height) {
+        skip(frame, "wrong_size",
+             fmt::format("{}x{}, cam0 is {}x{}", in.image->cols, in.image->rows, camera.width,
+                         camera.height));
+      } else {
+        image = *in.image;  // shares the pixels (SLAM only reads them)
+      }
+    } else if (!std::filesystem::is_regular_file(frame.image_path, ec)) {
       skip(frame, "missing", frame.image_path.string() + ": no such file");
     } else {
       try {
@@ -108,7 +119,7 @@ struct SlamStage::Impl {
     slam::SlamFrame f;
     f.t_ns = in.camera.t_ns;
     f.sequence = in.frame.sequence;
-    f.image = load(in.frame);
+    f.image = load(in);
     if (in.camera.initialised) {
       f.prior = in.camera;
     } else {

@@ -121,6 +121,7 @@ int run_replay_command(const ReplayArgs& a) {
       o.config_origin = pl.origin;
       o.tune = [tuning = pl.fusion](fusion::EstimatorConfig& ec) { tuning.apply(ec); };
       o.slam_feedback = pl.slam_feedback;
+      if (!pl.slam_enabled) o.slam = false;  // slam.enabled: false, as --no-slam
     }
     if (!a.socket.empty()) pc.socket_path = a.socket;
     if (!a.gpsd.empty()) pc.gpsd_address = a.gpsd;

@@ -53,6 +53,39 @@ TEST(StatusReporter, StateLineAndPerSensorRatesFromThePipelineStatus) {
   EXPECT_EQ(StatusReporter::summary(r), "tracking, 3 fixes, imu0 200 Hz (2 dropped), gnss0 0 Hz");
 }
 
+// Live SLAM (LivePipeline::stats): its state and counters, with the frames its queue
+// dropped, reach the report and the one-line summary.
+TEST(StatusReporter, SlamStateAndItsDroppedFramesAreReported) {
+  const StatusReporter::Clock::time_point t0{};
+  StatusReporter reporter({}, t0);
+  pipeline::PipelineStatus s;
+  EXPECT_FALSE(reporter.report(s, t0 + 1s).slam);  // no SLAM: no section
+  pipeline::SlamStageStatus slam;
+  slam.state = "tracking";
+  slam.frames = 90;
+  slam.frames_tracked = 85;
+  slam.frames_dropped = 7;
+  slam.keyframes = 12;
+  slam.map_points = 640;
+  slam.maps = 1;
+  slam.tracking_losses = 2;
+  slam.images_skipped = 1;
+  s.slam = slam;
+  const service::StatusReport r = reporter.report(s, t0 + 2s);
+  ASSERT_TRUE(r.slam);
+  EXPECT_EQ(r.slam->state, "tracking");
+  EXPECT_EQ(r.slam->frames, 90u);
+  EXPECT_EQ(r.slam->frames_tracked, 85u);
+  EXPECT_EQ(r.slam->frames_dropped, 7u);
+  EXPECT_EQ(r.slam->keyframes, 12u);
+  EXPECT_EQ(r.slam->map_points, 640u);
+  EXPECT_EQ(r.slam->maps, 1u);
+  EXPECT_EQ(r.slam->tracking_losses, 2u);
+  EXPECT_EQ(r.slam->images_skipped, 1u);
+  EXPECT_EQ(StatusReporter::summary(r),
+            "waiting for a GNSS fix, 0 fixes, SLAM tracking, 12 keyframes (7 frames dropped)");
+}
+
 TEST(StatusReporter, ACameraShowsItsRateDropsAndReconnects) {
   const StatusReporter::Clock::time_point t0{};
   std::uint64_t device_drops = 0, reconnects = 0;

@@ -157,6 +157,47 @@ TEST(PoseProtocol, StatusCarriesThePipelineStateAndThePublisherCounters) {
   EXPECT_EQ(s.client_dropped(), 4u);
 }
 
+TEST(PoseProtocol, StatusCarriesSlamsStateAndItsDroppedFrames) {
+  PoseProtocol p("0", 1.0, fixed_counters);
+  StatusReport r;
+  r.state = "tracking";
+  SlamReport slam;
+  slam.state = "lost";
+  slam.frames = 50;
+  slam.frames_tracked = 40;
+  slam.frames_dropped = 9;
+  slam.keyframes = 6;
+  slam.map_points = 300;
+  slam.maps = 2;
+  slam.tracking_losses = 1;
+  slam.images_skipped = 3;
+  r.slam = slam;
+  p.set_status(r);
+  TestClient c(p);
+  v1::Envelope req;
+  req.mutable_status_request();
+  c.send(req);
+  const auto e = c.take();
+  ASSERT_EQ(e.size(), 2u);  // hello, status
+  ASSERT_TRUE(e[1].status().has_slam());
+  const v1::SlamStatus& m = e[1].status().slam();
+  EXPECT_EQ(m.state(), "lost");
+  EXPECT_EQ(m.frames(), 50u);
+  EXPECT_EQ(m.frames_tracked(), 40u);
+  EXPECT_EQ(m.frames_dropped(), 9u);
+  EXPECT_EQ(m.keyframes(), 6u);
+  EXPECT_EQ(m.map_points(), 300u);
+  EXPECT_EQ(m.maps(), 2u);
+  EXPECT_EQ(m.tracking_losses(), 1u);
+  EXPECT_EQ(m.images_skipped(), 3u);
+
+  p.set_status(StatusReport{});  // no SLAM: no section
+  c.send(req);
+  const auto e2 = c.take();
+  ASSERT_EQ(e2.size(), 1u);
+  EXPECT_FALSE(e2[0].status().has_slam());
+}
+
 TEST(PoseProtocol, TheTimerSendsStatusToStatusSubscribersWhenDue) {
   PoseProtocol p("0", 2.0, fixed_counters);
   TestClient status(p), poses(p);

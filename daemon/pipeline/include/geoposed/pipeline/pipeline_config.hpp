@@ -109,8 +109,14 @@ struct FusionTuning {
   void apply(fusion::EstimatorConfig& c) const;
 };
 
-/// slam: SLAM's camera poses fed back into the filter (docs/slam.md, "Feedback").
+/// slam: SLAM in `geoposed run`, and its camera poses fed back into the filter
+/// (docs/slam.md, "Feedback"; docs/service.md, "SLAM in the service").
 ///   slam:
+///     enabled: BOOL                   (default true: run runs SLAM when cam0 is configured
+///                                      and calibrated; false: fusion only, also for
+///                                      replay --config, as --no-slam)
+///     queue_frames: N                 (run: frames waiting for SLAM at most, default 8;
+///                                      more are dropped and counted)
 ///     feedback: BOOL                  (default false)
 ///     feedback_mode: orientation|pose (default orientation)
 ///     feedback_delay_s: F             (D, default 0.5; below fusion.history_s)
@@ -123,6 +129,8 @@ struct PipelineConfig {
   SessionCalibration calibration;  ///< what the file gives (blocks may be missing)
   std::optional<Geodetic> origin;  ///< world frame origin; none: the first valid fix
   FusionTuning fusion;
+  bool slam_enabled = true;
+  std::size_t slam_queue_frames = 8;
   SlamFeedbackConfig slam_feedback;
 };
 

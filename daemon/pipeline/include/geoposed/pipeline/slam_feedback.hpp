@@ -83,6 +83,10 @@ class FeedbackSchedule {
 
   /// Frame exposed at t_k was handed to SLAM (before it can be posted).
   void expect(TimestampNs t_k);
+  /// The newest expected frame t_k did not reach SLAM after all (live: SLAM's queue was
+  /// full): forgotten, as if never expected. Call it on the thread that expects, before
+  /// the next expect; false (nothing changed) when t_k is not the newest unposted frame.
+  bool withdraw(TimestampNs t_k);
   /// SLAM finished frame t_k: its measurement, or none (not tracked; `skipped`: tracked
   /// but not fed, SlamFeedbackConfig::period_ns). Throws std::logic_error when t_k is not
   /// the oldest frame still expected (order broken).

@@ -4,12 +4,15 @@
 // runs slam::VisualSlam, then reports each frame's SLAM pose (or none) and each keyframe
 // pose (re)estimate to a SlamSink.
 //
-// Images that are missing, unreadable or of another size than cam0's calibration are
-// skipped: counted by reason and named in a warning (the first few per reason), never an
+// The image comes with the frame (SlamFrameInput::image: live, the camera driver's decoded
+// grey image) or, without one, is loaded from the session's file (replay). Images that are
+// missing, unreadable or of another size than cam0's calibration are skipped: counted by reason and named in a warning (the first few per reason), never an
 // error; SLAM sees an empty image (a gap). A plain single-threaded object: the replay runs
 // it on its own thread behind a BoundedQueue<SlamInput> (push: nothing dropped) or, with
-// --sequential, on the fusion thread; the same inputs in the same order give the same
-// outputs. The SLAM headers (and OpenCV) stay out of this header.
+// --sequential, on the fusion thread; the live pipeline on its own thread behind a queue
+// that drops frames when SLAM is behind (LivePipeline). The same inputs in the same order
+// give the same outputs. The SLAM headers (and OpenCV: cv::Mat is only declared) stay out
+// of this header.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -26,14 +29,24 @@
 #include "geoposed/core/pose_estimate.hpp"
 #include "geoposed/core/samples.hpp"
 
+namespace cv {
+class Mat;
+}
+
 namespace geoposed::pipeline {
+
+/// A frame's image in memory (shared, never modified: the recorder may hold the same one).
+using FrameImagePtr = std::shared_ptr<const cv::Mat>;
 
 /// A camera frame and the filter's camera pose at its exposure (PoseSink::on_camera_pose).
 /// Without a filter pose (PoseSink::on_unposed_frame) `camera` has only t_ns (the
 /// exposure on the session clock) and initialised = false: SLAM then runs vision-only.
+/// `image`: the decoded image (live: 8-bit grey from the camera driver); null: SLAM loads
+/// frame.image_path (replay). Either way it is checked against cam0's size.
 struct SlamFrameInput {
   CameraFrame frame;
   PoseEstimate camera;
+  FrameImagePtr image;
 };
 /// A GNSS fix with a position: the antenna in W and its covariance [m^2] when known.
 struct SlamGnssInput {
@@ -95,10 +108,14 @@ struct SlamStageStats {
 };
 
 /// SLAM's state now, for the service's status (cheap: counters and the current map's size).
+/// `frames_dropped` and `inputs_dropped` are the feeding pipeline's (SlamStage::status()
+/// leaves them 0): frames, and GNSS fixes or IMU samples, not given to SLAM because its
+/// queue was full (live only: replay's queue waits).
 struct SlamStageStatus {
-  std::string state;  ///< "initialising", "tracking", "lost"
+  std::string state;  ///< "initialising", "tracking", "lost"; "failed" (live: SLAM threw)
   std::uint64_t frames = 0, frames_tracked = 0, keyframes = 0, map_points = 0, maps = 0,
                 tracking_losses = 0, images_skipped = 0;
+  std::uint64_t frames_dropped = 0, inputs_dropped = 0;
 };
 
 class SlamStage {
