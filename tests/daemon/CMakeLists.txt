@@ -14,6 +14,11 @@ add_subdirectory(service)
 # while the filter's output is unchanged; feedback applied live.
 geoposed_test(live_slam_tests SOURCES live_slam_test.cpp
   LIBS geoposed::pipeline geoposed::simulate geoposed::images opencv_core)
+# Benchmark program (docs/BENCHMARKS.md, "Live SLAM thread"; not run by ctest): a session
+# paced into LivePipeline with SLAM, frames processed vs dropped and SLAM's time per frame.
+add_executable(live_slam_bench live_slam_bench.cpp)
+target_link_libraries(live_slam_bench PRIVATE geoposed::pipeline geoposed::images opencv_core
+  CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # `geoposed calibrate camera` on OpenCV's sample views (opencv-doc), its camchain read back.
 geoposed_test(calibrate_cli_tests SOURCES calibrate_cli_test.cpp

@@ -231,6 +231,20 @@ slam:
       "fusion: {history_s: 4}\nslam: {feedback: true, feedback_delay_s: 2.5}\n", "geoposed.yaml"));
 }
 
+TEST(PipelineConfig, SlamSwitchAndLiveQueue) {
+  const PipelineConfig d = parse_pipeline_config("", "geoposed.yaml");
+  EXPECT_TRUE(d.slam_enabled);
+  EXPECT_EQ(d.slam_queue_frames, 8u);
+  const PipelineConfig c =
+      parse_pipeline_config("slam: {enabled: false, queue_frames: 3}\n", "geoposed.yaml");
+  EXPECT_FALSE(c.slam_enabled);
+  EXPECT_EQ(c.slam_queue_frames, 3u);
+  expect_error("slam:\n  enabled: sometimes\n", 2, "slam.enabled");
+  expect_error("slam:\n  queue_frames: 0\n", 2,
+               "slam.queue_frames: must be a whole number from 1 to 1000");
+  expect_error("slam:\n  queue_frames: 2.5\n", 2, "slam.queue_frames");
+}
+
 TEST(PipelineConfig, GnssAsPlainPathAndIioWithExplicitPaths) {
   const PipelineConfig c = parse_pipeline_config(R"(devices:
   gnss0: /dev/ttyUSB0

@@ -99,6 +99,32 @@ TEST(FeedbackSchedule, LiveTakesResultsAtOnceAndDropsLateOnes) {
   EXPECT_EQ(s.counters().measurements, 2u);
 }
 
+// Live: a frame SLAM's queue dropped is withdrawn; the next posts stay in order, and it is
+// neither waited for, nor late, nor counted as handed to SLAM.
+TEST(FeedbackSchedule, AWithdrawnFrameIsForgotten) {
+  FeedbackSchedule s(100 * kMs, FeedbackSchedule::Policy::kDropLate);
+  std::vector<fusion::PoseMeasurement> out;
+  s.expect(0);
+  s.expect(50 * kMs);
+  EXPECT_FALSE(s.withdraw(0));  // not the newest
+  EXPECT_TRUE(s.withdraw(50 * kMs));
+  EXPECT_FALSE(s.withdraw(50 * kMs));  // gone
+  s.expect(60 * kMs);
+  s.post(0, at(0));
+  s.post(60 * kMs, at(60 * kMs));  // next after 0: the withdrawn frame is not expected
+  s.take_due(500 * kMs, out);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[1].t_ns, 60 * kMs);
+  const FeedbackCounters c = s.counters();
+  EXPECT_EQ(c.frames, 2u);
+  EXPECT_EQ(c.late, 0u);
+  EXPECT_EQ(c.measurements, 2u);
+  // A posted frame cannot be withdrawn.
+  s.expect(600 * kMs);
+  s.post(600 * kMs, at(600 * kMs));
+  EXPECT_FALSE(s.withdraw(600 * kMs));
+}
+
 TEST(FeedbackSchedule, PostsOutOfOrderAreAnError) {
   FeedbackSchedule s(100 * kMs, FeedbackSchedule::Policy::kWait);
   s.expect(0);
