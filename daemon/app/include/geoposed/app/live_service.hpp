@@ -2,8 +2,10 @@
 // LiveService: `geoposed run`, the live service, wired from its configuration file.
 //
 //   GnssDriver (serial NMEA + PPS) ─┐
-//   IioImuDriver imu0, mag0 ────────┴─ offer() ─► LivePipeline: queue ─► FusionStage
+//   IioImuDriver imu0, mag0 ────────┤
+//   V4l2CameraDriver cam0 ──────────┴─ offer() ─► LivePipeline: queue ─► FusionStage
 //                                                    ─► PublishingSink ─► Publisher
+//                              (cam0 calibrated, slam.enabled) ─► SLAM thread ─► PublishingSink
 //   run()'s thread: signalfd (SIGTERM/SIGINT/SIGQUIT stop, SIGHUP reload, SIGUSR1/2
 //                   ignored) + the periodic status (StatusReporter)
 //

@@ -36,7 +36,8 @@ struct PipelineStatus {
   bool filter_initialised = false;
   /// The estimator's online magnetometer calibration, when it calibrates (mag.calibrate).
   std::optional<fusion::MagCalibration> mag_calibration;
-  /// SLAM's state, when SLAM runs (kept by its own thread: StatusBoard::update_slam).
+  /// SLAM's state, when SLAM runs (kept by its own thread: replay's on the StatusBoard,
+  /// StatusBoard::update_slam; run's in LivePipeline, with the frames its queue dropped).
   std::optional<SlamStageStatus> slam;
 };
 
