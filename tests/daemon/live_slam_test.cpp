@@ -162,7 +162,10 @@ double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
 }
 
 TEST_F(LiveSlam, CameraPosesAndKeyframesComeOutAndEqualTheReplaysCausalCameraRows) {
-  // The replay of the same session: its camera_live.tum holds what a live client got.
+  // The replay of the same session: its camera_live.tum holds what a live client got (each
+  // frame's SLAM pose as SLAM reported it, else the filter's). Not camera.tum: that is each
+  // frame re-anchored on the keyframes' poses after the end-of-replay global adjustment,
+  // which a live run cannot know when it publishes (and does not run at stop).
   const fs::path out = dir_->path() / "replay";
   ReplayOptions ro;
   ro.session = session();
