@@ -26,13 +26,7 @@ double yaw_between(const Eigen::Quaterniond& q_to, const Eigen::Quaterniond& q_f
 }
 
 /// The gain projection of an unaligned start (FilterAux::yaw_held): every error but the
-/// yaw (the body-frame rotation about world up) is corrected. The gyro bias about world up
-/// is not held: GNSS sees the rate of the heading even when it cannot see the heading
-/// (held out too, it cost the held-out street-drive runs 1.4 -> 3.4 deg of yaw on
-/// raw-iio and 2.2 -> 5.5 on car; docs/BENCHMARKS.md, "Issue 11, session 12"). The price
-/// is on a steady circle, where a held yaw's constant offset looks, over a few seconds,
-/// like a drift: the bias learned there turns the held yaw (17 deg in 60 s on the
-/// YawReset test circle with the population's gyro-bias prior).
+/// yaw (the body-frame rotation about world up) is corrected.
 ErrorCovariance yaw_held_projection(const NominalState& x) {
   ErrorCovariance Pi = ErrorCovariance::Identity();
   const Eigen::Vector3d u = x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
@@ -57,9 +51,9 @@ constexpr double kMovingTiltSigmaFactor = 3.0;
 /// error is absorbed into, as the initialiser does for a moving start from the GSF: the
 /// orientation gets the tilt sigma of a moving start (at least its current one) and the
 /// GSF's yaw variance along u, uncorrelated from the other states (PX4's
-/// uncorrelateQuatFromOtherStates); the gyro bias gets at least the reset's sigma
-/// (YawResetTuning::gyro_bias_sigma), the accelerometer bias at least its initial one and
-/// velocity and position the reset's (PX4 resets both to GNSS), each uncorrelated. The means stay: they are the best guess there is.
+/// uncorrelateQuatFromOtherStates); the gyro and accelerometer biases get at least their
+/// initial sigmas and velocity and position the reset's (PX4 resets both to GNSS), each
+/// uncorrelated. The means stay: they are the best guess there is.
 ///
 /// An alignment (the yaw of an unaligned start: `alignment`) gets the same treatment. The
 /// yaw was held out of the updates (FilterAux::yaw_held) and the biases' means are
@@ -117,7 +111,7 @@ void reset_yaw(FilterState& st, const Eigen::Quaterniond& q_target, double sigma
     uncorrelate(first);
     for (int i = first; i < first + 3; ++i) P(i, i) = std::max(P(i, i), sigma * sigma);
   };
-  loosen(ErrorIndex::kBg, c.gyro_bias_sigma);
+  loosen(ErrorIndex::kBg, init.gyro_bias);
   loosen(ErrorIndex::kBa, std::max(c.accel_bias_sigma, init.accel_bias));
   loosen(ErrorIndex::kV, c.velocity_sigma_mps);
   // The height's correlation with the GNSS vertical error state is not the yaw's doing:

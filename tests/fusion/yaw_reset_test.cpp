@@ -128,10 +128,6 @@ TEST(YawReset, AnUnalignedStartHoldsItsYawUntilTheGsfAlignsIt) {
   // A raw magnetometer whose calibration never converges (its samples are not fed).
   cfg.mag.enabled = true;
   cfg.mag.calibrate = true;
-  // The hold itself, not the gyro bias: with the population's prior (0.0115 rad/s) the
-  // bias about up learned on this steady circle turns the held yaw by 17 deg in 60 s
-  // (estimator.cpp, yaw_held_projection: not held, because on drives it is information).
-  cfg.init.sigmas.gyro_bias = 0.005;
   Estimator est(cfg);
   double running_from_s = -1.0, aligned_at_s = -1.0, held_error0 = 0.0, held_drift = 0.0;
   double max_error_after = 0.0;

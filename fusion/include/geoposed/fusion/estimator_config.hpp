@@ -132,12 +132,6 @@ struct YawResetTuning {
   /// After a reset the accelerometer bias learned under the wrong yaw is in doubt: its
   /// variance is raised to at least this (and its correlations dropped).
   double accel_bias_sigma = 0.05;
-  /// ... and the gyro bias's (what the wrong yaw put there: b_g = -w x tilt holds a tilt
-  /// of a few degrees at a walk's or a car's turn rates, 0.1-0.3 rad/s). Not the
-  /// population prior (InitialSigmas::gyro_bias): at 0.0115 the yaw after a reset
-  /// wandered 25 deg on the YawReset test circle (the bias about up re-learned from
-  /// scratch), at this 20 deg.
-  double gyro_bias_sigma = 0.005;
   /// ... and so are the velocity and position (PX4 resets both to GNSS): their variances
   /// are raised to at least these.
   double velocity_sigma_mps = 0.5;

@@ -43,16 +43,17 @@ struct InitialSigmas {
   double yaw_mag_rad = 0.09;      ///< ~5 deg
   double yaw_course_rad = 0.17;   ///< ~10 deg
   double yaw_gsf_min_rad = 0.05;  ///< floor on the GSF's yaw sigma (~3 deg)
-  /// The biases' priors are the spread of the devices the filter meets, not of one
-  /// sensor: per axis uniform in [-b_max, b_max] has sigma b_max / sqrt(3), with b_max =
-  /// 0.02 rad/s and 0.15 m/s^2 for uncalibrated consumer MEMS (issue 11's device
-  /// population; a BMI160's datasheet zero-rate offset is larger still). At 0.005 / 0.05
-  /// (the simulator's default sensor) a raw gyro's 0.015 rad/s was a 3-sigma error: the
-  /// unaligned start's tilt ran 7-12 deg off with a 2.5-4 deg sigma, gravity leaked
-  /// into the vertical channel and the accelerometer bias along up was learned with the
-  /// wrong sign and a 0.005 sigma (square-walk car tuning seeds 1, 8, 9: vertical error
-  /// 17-25 m against GNSS's 5-8 m; docs/BENCHMARKS.md, "Issue 11, session 12").
-  double gyro_bias = 0.0115;  ///< [rad/s]
+  /// The accelerometer bias's prior is the spread of the devices the filter meets, not
+  /// of one sensor: per axis uniform in [-0.15, 0.15] m/s^2 (issue 11's population of
+  /// uncalibrated consumer MEMS) has sigma 0.15 / sqrt(3) = 0.087. At 0.05 (the simulator's
+  /// default sensor) the bias along up of a raw device was learned with the wrong sign and
+  /// a 0.005 sigma once gravity leaked in through a tilt error (square-walk car tuning
+  /// seeds 1, 8, 9: vertical error 17-25 m against GNSS's 5-8 m; docs/BENCHMARKS.md,
+  /// "Issue 11, session 12"). The gyro's prior stays at 0.005 rad/s although raw gyros
+  /// reach 0.02: the population's 0.0115 helped the raw walks more (square-walk car held
+  /// out 1.18 -> 0.90 x GNSS) but took the default canyon's 15-dof ANEES out of its band
+  /// (16.2 -> 20.1, FusionTargets.CanyonOutageTuningSeeds): open (issue 11).
+  double gyro_bias = 0.005;   ///< [rad/s]
   double accel_bias = 0.087;  ///< [m/s^2]
 };
 
