@@ -16,6 +16,7 @@ add_library(geoposed_core
   src/camchain.cpp
   src/session.cpp
   src/yaml.cpp
+  src/stream_rows.cpp
   src/session_reader.cpp
   src/session_writer.cpp
   src/tum.cpp

@@ -156,8 +156,8 @@ void find_streams(SessionLayout& layout) {
   }
 }
 
-void read_session_yaml(SessionLayout& layout, const fs::path& path) {
-  const YamlDoc f = YamlDoc::load(path);
+void read_session_yaml(SessionLayout& layout, const YamlDoc& f) {
+  const fs::path& path = f.file();
   const YAML::Node& root = f.root();
   f.mapping(root, "");
   const auto format = f.string(f.require(root, "", "format"), "format");
@@ -235,6 +235,10 @@ void read_euroc_sensors(SessionLayout& layout) {
 
 }  // namespace
 
+void read_session_yaml(SessionLayout& layout, const std::string& text, const fs::path& file) {
+  read_session_yaml(layout, YamlDoc::parse(text, file));
+}
+
 SessionLayout open_session(const fs::path& dir) {
   if (!fs::is_directory(dir)) throw InputError(dir, "not a directory");
   SessionLayout layout;
@@ -242,7 +246,7 @@ SessionLayout open_session(const fs::path& dir) {
   find_streams(layout);
   const fs::path yaml = dir / "session.yaml";
   if (fs::is_regular_file(yaml)) {
-    read_session_yaml(layout, yaml);
+    read_session_yaml(layout, YamlDoc::load(yaml));
   } else if (fs::is_directory(dir / "mav0")) {
     layout.plain_euroc = true;
     read_euroc_sensors(layout);

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <sstream>
 
 #include "euroc_fixture.hpp"
 #include "geoposed/core/error.hpp"
@@ -498,6 +499,73 @@ TEST(SessionReader, AStreamFolderWithoutAReadableDataFileIsAnError) {
       EXPECT_EQ(e.file(), dir / "mav0" / "cam0" / "data.csv") << e.what();
     }
   }
+}
+
+// The row layer the fuzz harness feeds from memory is the one the file reader uses:
+// the same text gives the same samples and the same skipped rows (file, line, reason)
+// from an istream as from the session's file.
+TEST(StreamRows, FromMemoryTheSameAsTheSessionReaderFromTheFile) {
+  const std::string csv =
+      "#t\n1000,0,0,0,0,0,9.81\nnot,a,row\n3000,0,0,0,0,0,9.81\n"
+      "9000000000000000000,0,0,0,0,0,9.81\n4000,0,0,0,0,0,9.8\n2000,0,0,0,0,0,1\n"
+      "5000,1,2,3,4,5,6\n6000,0,0";
+  TempDir dir;
+  write_file(dir / "session.yaml", minimal_yaml(kImuBlock));
+  write_file(dir / "imu0/data.csv", csv);
+  const ReadStream file = read_stream(dir.path(), StreamId::kImu0);
+
+  std::istringstream in(csv);
+  StreamRows rows(StreamId::kImu0, dir / "imu0", dir / "imu0/data.csv", in);
+  std::vector<TimestampNs> times;
+  std::vector<SkippedRow> skipped;
+  while (auto s = rows.read([&](const SkippedRow& r) { skipped.push_back(r); }))
+    times.push_back(timestamp_of(*s));
+  EXPECT_EQ(times, file.times);
+  EXPECT_EQ(times, (std::vector<TimestampNs>{1000, 3000, 4000, 5000}));
+  ASSERT_EQ(skipped.size(), file.skipped.size());
+  for (std::size_t i = 0; i < skipped.size(); ++i) {
+    EXPECT_EQ(skipped[i].file, file.skipped[i].file);
+    EXPECT_EQ(skipped[i].line, file.skipped[i].line);
+    EXPECT_EQ(skipped[i].reason, file.skipped[i].reason);
+  }
+  ASSERT_EQ(skipped.size(), 4u);  // not a row, the outlier, 2000 decreasing, truncated
+  EXPECT_EQ(skipped[1].reason, "timestamp outlier");
+  EXPECT_EQ(skipped[1].line, 5u);
+}
+
+// read_session_yaml (what the session_yaml fuzz harness calls with text) checks what
+// open_session checks with the file: the same metadata, the same errors.
+TEST(SessionReader, SessionYamlFromTextIsReadAsFromTheFile) {
+  TempDir dir;
+  write_file(dir / "imu0/data.csv", "1000,0,0,0,0,0,9.81\n");
+  const std::string good = minimal_yaml(kImuBlock);
+  write_file(dir / "session.yaml", good);
+  const SessionLayout opened = open_session(dir.path());
+  SessionLayout layout = opened;
+  layout.metadata = {};
+  layout.notes.clear();
+  read_session_yaml(layout, good, dir / "session.yaml");
+  ASSERT_TRUE(layout.metadata.calibration.imu0);
+  EXPECT_EQ(layout.metadata.calibration.imu0->gyroscope_noise_density,
+            opened.metadata.calibration.imu0->gyroscope_noise_density);
+  EXPECT_EQ(layout.metadata.origin.has_value(), opened.metadata.origin.has_value());
+  // Without the imu0 block, the present stream is missing its calibration: both refuse.
+  const std::string bad = minimal_yaml("");
+  write_file(dir / "session.yaml", bad);
+  std::string from_file, from_text;
+  try {
+    open_session(dir.path());
+  } catch (const InputError& e) {
+    from_file = e.what();
+  }
+  layout.metadata = {};
+  try {
+    read_session_yaml(layout, bad, dir / "session.yaml");
+  } catch (const InputError& e) {
+    from_text = e.what();
+  }
+  EXPECT_NE(from_file.find("imu0: missing"), std::string::npos) << from_file;
+  EXPECT_EQ(from_text, from_file);
 }
 
 }  // namespace

@@ -55,4 +55,11 @@ struct SessionLayout {
 /// calibration for a present stream, ground truth without an origin).
 SessionLayout open_session(const std::filesystem::path& dir);
 
+/// Reads session.yaml's `text` (named `file` in errors) into `layout`'s metadata and
+/// notes, checked against the streams `layout` holds (a present stream needs its
+/// calibration block; ground truth needs the origin). open_session() does this with the
+/// file's contents; the fuzz harness gives it text. Throws InputError as open_session.
+void read_session_yaml(SessionLayout& layout, const std::string& text,
+                       const std::filesystem::path& file);
+
 }  // namespace geoposed

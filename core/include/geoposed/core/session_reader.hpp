@@ -12,17 +12,9 @@
 
 #include "geoposed/core/samples.hpp"
 #include "geoposed/core/session.hpp"
+#include "geoposed/core/stream_rows.hpp"
 
 namespace geoposed {
-
-/// A row the reader could not use, with where it is and why.
-struct SkippedRow {
-  std::filesystem::path file;
-  std::size_t line = 0;
-  std::string reason;  ///< a short category, e.g. "timestamp decreases" or "timestamp
-                       ///< outlier" (counted by it)
-  std::string detail;  ///< the specifics, e.g. which field and what it held
-};
 
 /// Per-stream counts, as `geoposed session info` reports them.
 struct StreamStats {
