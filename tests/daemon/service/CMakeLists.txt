@@ -27,7 +27,8 @@ target_compile_definitions(service_tests PRIVATE
 geoposed_test(systemd_unit_tests SOURCES systemd_units_test.cpp)
 target_compile_definitions(systemd_unit_tests PRIVATE
   GEOPOSED_SYSTEMD_DIR="${PROJECT_BINARY_DIR}/systemd"  # the units as configured for the prefix
-  GEOPOSED_INSTALLED_BINARY="${CMAKE_INSTALL_FULL_BINDIR}/geoposed")
+  GEOPOSED_INSTALLED_BINARY="${CMAKE_INSTALL_FULL_BINDIR}/geoposed"
+  GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 
 # Benchmark program (figures for docs/BENCHMARKS.md; not run by ctest).
 add_executable(service_latency_bench latency_bench.cpp)
