@@ -1,110 +1,183 @@
-// Fuzz harness: what an untrusted local client sends to the service, end to end through
-// a real service::Publisher (its event loop, the pose protocol's request handling and
-// the gpsd endpoint's command parser), over real Unix sockets.
+// Fuzz harness: what an untrusted local client sends to the pose socket, through the
+// server's side of the geoposed.v1 protocol without a socket: a PoseProtocol session
+// (pose_protocol.hpp: the publisher's framing with its 64 KiB client bound, Envelope
+// parsing, Subscribe / StatusRequest / RecordRequest handling) answering on a recording
+// Link, then the fan-out of an origin, a pose, a fix, a calibration and a Status to
+// whatever the client subscribed to. The gpsd endpoint's session is the `gpsd`
+// harness; the transport under both (recv -> on_input, an exception closes that client)
+// parses nothing and is tested end to end (FaultProcess.HostileClientsDoNotDisturbAWellBehavedOne,
+// PublisherHostileInput).
 //
-// Input layout: byte 0 chooses the endpoint (even: pose socket, odd: gpsd); the rest is
-// what the client writes before it closes its side. Invariants: the server never dies
-// (an uncaught exception in its loop aborts the process, which the fuzzer reports), it
-// closes the connection after the client's EOF within a bound, every gpsd reply line is
-// valid JSON, and it still greets the next client.
-//
-// Slow for a fuzz target (a connection per input: thousands per second, not millions);
-// it is here for the request handling no smaller unit exposes.
+// Input layout: byte 0's low 7 bits choose the read size (1-128 bytes: a socket delivers
+// any split); the rest is the client's byte stream. Invariants: nothing throws (the
+// transport would close the client, but a throw here is a bug); the first frame sent is
+// the Hello; every frame sent is one whole Envelope; the session takes exactly the
+// envelopes a FrameDecoder with the same bound takes from the whole stream (split
+// invariance) and is closed, as an error, exactly when that decoder fails; every
+// RecordRequest gets one RecordReply with its id, every StatusRequest a Status.
 
-#include <poll.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <cstring>
-#include <filesystem>
+#include <chrono>
+#include <cstdio>
 #include <memory>
-#include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 #include <string>
 #include <string_view>
+#include <vector>
+
+#include <google/protobuf/stubs/logging.h>
 
 #include "fuzz_target.hpp"
-#include "geoposed/service/publisher.hpp"
+#include "geoposed/proto/framing.hpp"
+#include "geoposed/service/pose_protocol.hpp"
 
-namespace fs = std::filesystem;
-using geoposed::service::Publisher;
-using geoposed::service::PublisherConfig;
+using namespace geoposed;
+using namespace geoposed::service;
 
 namespace {
 
-struct Server {
-  fs::path dir;
-  std::unique_ptr<Publisher> publisher;
-  Server() {
-    spdlog::set_level(spdlog::level::off);  // it checks behaviour; a warning per input is noise
-    dir = fuzz_scratch_dir("fuzz-pub");
-    PublisherConfig c;
-    c.socket_path = (dir / "pose.sock").string();
-    c.gpsd_address = (dir / "gpsd.sock").string();
-    c.socket_activation = false;
-    publisher = std::make_unique<Publisher>(c);
-    publisher->start();
+class FuzzLink final : public Link {
+ public:
+  Session* session = nullptr;
+  std::vector<std::string> frames;
+  int requests = 0;
+  bool open = true, error = false;
+  std::string why;
+
+  const std::string& name() const override { return name_; }
+  bool send(Frame f) override {
+    if (!open) return false;
+    frames.push_back(*f);
+    return true;
   }
-  ~Server() {
-    publisher->stop();
-    std::error_code ec;
-    fs::remove_all(dir, ec);
+  void note_request() override { ++requests; }
+  void close(const std::string& w, bool e) override {
+    if (!open) return;
+    open = false;
+    why = w;
+    error = e;
+    session->on_close();
   }
+  bool is_open() const override { return open; }
+  std::uint64_t frames_sent() const override { return frames.size(); }
+  std::uint64_t frames_dropped() const override { return 0; }
+
+ private:
+  std::string name_ = "pose client #1";
 };
 
-int connect_to(const std::string& path) {
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_un a{};
-  a.sun_family = AF_UNIX;
-  std::memcpy(a.sun_path, path.c_str(), path.size() + 1);
-  FUZZ_CHECK(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
-  return fd;
+/// The envelopes of `frames` (each must be exactly one whole frame).
+std::vector<v1::Envelope> decode_sent(const std::vector<std::string>& frames) {
+  std::vector<v1::Envelope> out;
+  for (const std::string& f : frames) {
+    proto::FrameDecoder d;
+    d.feed(f);
+    v1::Envelope e;
+    FUZZ_CHECK(d.next(e) == proto::FrameDecoder::Result::kFrame);
+    FUZZ_CHECK(d.buffered() == 0);
+    out.push_back(std::move(e));
+  }
+  return out;
 }
 
-/// Reads until the server closes (or `first_only`: until the first bytes), at most 5 s.
-std::string read_reply(int fd, bool first_only) {
-  std::string got;
-  char buf[8192];
-  for (;;) {
-    pollfd p{fd, POLLIN, 0};
-    FUZZ_CHECK(::poll(&p, 1, 5000) == 1);  // the server answers or closes in time
-    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-    if (n <= 0) return got;
-    got.append(buf, static_cast<std::size_t>(n));
-    if (first_only) return got;
-  }
+PoseProtocol& protocol() {
+  static PoseProtocol p("fuzz", 1.0, [] { return PoseStatusCounters{7, 0, 1}; });
+  static bool once = [] {
+    // protobuf logs every string field that is not UTF-8 (a client's bytes) to stderr:
+    // noise, and a write per input; what the harness checks is the session's behaviour.
+    google::protobuf::SetLogHandler(nullptr);
+    p.set_origin({47.07, 15.44, 350.0}, 1);
+    StatusReport s;
+    s.state = "tracking";
+    s.sensors.push_back({"imu0", 200.0, 1000, 0, 0});
+    s.recording = RecordingReport{};
+    p.set_status(s);
+    // Answers at once, as run's recorder may: ok for a start with a directory.
+    p.set_record_handler([](RecordCommand c, std::uint64_t session, std::uint64_t request) {
+      RecordOutcome o;
+      o.ok = c.action == RecordCommand::Action::kStop || !c.directory.empty();
+      if (!o.ok) o.error = "no directory";
+      RecordingReport r;
+      r.active = c.action == RecordCommand::Action::kStart && o.ok;
+      r.directory = c.directory;
+      r.streams.push_back({"imu0", 3, 3, 0});
+      o.recording = r;
+      protocol().reply(session, request, o);
+    });
+    return true;
+  }();
+  (void)once;
+  return p;
 }
 
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static Server server;
+  static TimestampNs t = 1'000'000'000;
   if (size == 0) return 0;
-  const bool gpsd = data[0] & 1;
-  const std::string path = gpsd ? server.publisher->gpsd_address() : server.publisher->socket_path();
-  const int fd = connect_to(path);
-  const char* p = reinterpret_cast<const char*>(data + 1);
-  std::size_t left = size - 1;
-  while (left > 0) {
-    const ssize_t n = ::send(fd, p, left, MSG_NOSIGNAL);
-    if (n <= 0) break;  // the server may close a broken client mid-write
-    p += n;
-    left -= static_cast<std::size_t>(n);
-  }
-  ::shutdown(fd, SHUT_WR);
-  const std::string reply = read_reply(fd, false);
-  ::close(fd);
-  if (gpsd) {
-    std::string_view rest = reply;
-    while (!rest.empty()) {
-      const std::size_t end = rest.find("\r\n");
-      if (end == std::string_view::npos) break;  // a line cut by the close
-      FUZZ_CHECK(nlohmann::json::accept(rest.substr(0, end)));
-      rest.remove_prefix(end + 2);
+  PoseProtocol& p = protocol();
+  const std::size_t chunk = 1 + (data[0] & 0x7f);
+  const std::string_view bytes(reinterpret_cast<const char*>(data + 1), size - 1);
+
+  // What the same framing takes from the whole stream at once.
+  proto::FrameDecoder reference(kMaxClientFrameBytes);
+  reference.feed(bytes);
+  int envelopes = 0, status_requests = 0;
+  std::vector<std::uint64_t> record_ids;
+  bool broken = false;
+  for (v1::Envelope e;;) {
+    const auto r = reference.next(e);
+    if (r == proto::FrameDecoder::Result::kNeedMore) break;
+    if (r == proto::FrameDecoder::Result::kError) {
+      broken = true;
+      break;
     }
+    ++envelopes;
+    if (e.has_status_request()) ++status_requests;
+    if (e.has_record_request()) record_ids.push_back(e.record_request().request_id());
   }
-  // The server is still there: the next client is greeted.
-  const int probe = connect_to(path);
-  FUZZ_CHECK(!read_reply(probe, true).empty());
-  ::close(probe);
+
+  FuzzLink link;
+  std::unique_ptr<Session> session = p.open(link);
+  link.session = session.get();
+  session->greet();
+  for (std::size_t at = 0; at < bytes.size() && link.open; at += chunk)
+    session->on_input(bytes.substr(at, chunk));
+
+  FUZZ_CHECK(link.requests == envelopes);
+  FUZZ_CHECK(link.open == !broken);
+  if (!link.open) FUZZ_CHECK(link.error && link.why.rfind("protocol error: ", 0) == 0);
+  const std::vector<v1::Envelope> sent = decode_sent(link.frames);
+  FUZZ_CHECK(!sent.empty() && sent[0].has_hello());
+  int statuses = 0;
+  std::vector<std::uint64_t> reply_ids;
+  for (const v1::Envelope& e : sent) {
+    if (e.has_status()) ++statuses;
+    if (e.has_record_reply()) reply_ids.push_back(e.record_reply().request_id());
+  }
+  FUZZ_CHECK(statuses == status_requests);
+  FUZZ_CHECK(reply_ids == record_ids);
+
+  // The fan-out to what the client subscribed to.
+  link.frames.clear();
+  t += 1'000'000'000;
+  PoseEstimate pose;
+  pose.t_ns = t;
+  pose.initialised = true;
+  pose.p_WX = Eigen::Vector3d(12.5, -3.25, 1.0);
+  pose.covariance = Eigen::Matrix<double, 6, 6>::Identity() * 0.04;
+  p.publish(pose, 2);
+  GnssFix fix;
+  fix.t_ns = t;
+  fix.mode = GnssFixMode::k3D;
+  fix.quality = GnssQuality::kDgps;
+  fix.utc_unix_ns = 1'700'000'000'000'000'000LL + t;
+  p.publish(fix, 3);
+  CameraCalibration cal;
+  cal.width = 640;
+  cal.height = 480;
+  p.publish(cal, "cam0", 4);
+  p.on_timer(PoseProtocol::Clock::now() + std::chrono::hours(1));
+  (void)decode_sent(link.frames);
+  if (link.open) link.close("fuzz input done", false);
+  FUZZ_CHECK(p.subscribed() == 0);
   return 0;
 }
