@@ -19,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "fuzz_link.hpp"
 #include "fuzz_target.hpp"
 #include "geoposed/service/gpsd_protocol.hpp"
 #include "geoposed/service/gpsd_requests.hpp"
@@ -27,36 +28,6 @@ using namespace geoposed;
 using namespace geoposed::service;
 
 namespace {
-
-class FuzzLink final : public Link {
- public:
-  Session* session = nullptr;
-  std::vector<std::string> frames;
-  int requests = 0;
-  bool open = true, error = false;
-  std::string why;
-
-  const std::string& name() const override { return name_; }
-  bool send(Frame f) override {
-    if (!open) return false;
-    frames.push_back(*f);
-    return true;
-  }
-  void note_request() override { ++requests; }
-  void close(const std::string& w, bool e) override {
-    if (!open) return;
-    open = false;
-    why = w;
-    error = e;
-    session->on_close();
-  }
-  bool is_open() const override { return open; }
-  std::uint64_t frames_sent() const override { return frames.size(); }
-  std::uint64_t frames_dropped() const override { return 0; }
-
- private:
-  std::string name_ = "gpsd client #1";
-};
 
 bool valid_nmea(std::string_view s) {
   if (s.size() < 4 || s[0] != '$' || s[s.size() - 3] != '*') return false;
@@ -155,7 +126,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fix.hdop = 0.9;
   protocol.publish(fix);
   protocol.publish(state_at(t, fix));  // the state ?POLL reports
-  FuzzLink link;
+  FuzzLink link("gpsd client #1");
   std::unique_ptr<Session> session = protocol.open(link);
   link.session = session.get();
   session->greet();

@@ -25,6 +25,7 @@
 
 #include <google/protobuf/stubs/logging.h>
 
+#include "fuzz_link.hpp"
 #include "fuzz_target.hpp"
 #include "geoposed/proto/framing.hpp"
 #include "geoposed/service/pose_protocol.hpp"
@@ -33,36 +34,6 @@ using namespace geoposed;
 using namespace geoposed::service;
 
 namespace {
-
-class FuzzLink final : public Link {
- public:
-  Session* session = nullptr;
-  std::vector<std::string> frames;
-  int requests = 0;
-  bool open = true, error = false;
-  std::string why;
-
-  const std::string& name() const override { return name_; }
-  bool send(Frame f) override {
-    if (!open) return false;
-    frames.push_back(*f);
-    return true;
-  }
-  void note_request() override { ++requests; }
-  void close(const std::string& w, bool e) override {
-    if (!open) return;
-    open = false;
-    why = w;
-    error = e;
-    session->on_close();
-  }
-  bool is_open() const override { return open; }
-  std::uint64_t frames_sent() const override { return frames.size(); }
-  std::uint64_t frames_dropped() const override { return 0; }
-
- private:
-  std::string name_ = "pose client #1";
-};
 
 /// The envelopes of `frames` (each must be exactly one whole frame).
 std::vector<v1::Envelope> decode_sent(const std::vector<std::string>& frames) {
@@ -135,7 +106,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (e.has_record_request()) record_ids.push_back(e.record_request().request_id());
   }
 
-  FuzzLink link;
+  FuzzLink link("pose client #1");
   std::unique_ptr<Session> session = p.open(link);
   link.session = session.get();
   session->greet();

@@ -43,18 +43,8 @@ struct InitialSigmas {
   double yaw_mag_rad = 0.09;      ///< ~5 deg
   double yaw_course_rad = 0.17;   ///< ~10 deg
   double yaw_gsf_min_rad = 0.05;  ///< floor on the GSF's yaw sigma (~3 deg)
-  /// The accelerometer bias's prior is the spread of the devices the filter meets, not
-  /// of one sensor: per axis uniform in [-0.15, 0.15] m/s^2 (issue 11's population of
-  /// uncalibrated consumer MEMS) has sigma 0.15 / sqrt(3) = 0.087. At 0.05 (the simulator's
-  /// default sensor) the bias along up of a raw device was learned with the wrong sign and
-  /// a 0.005 sigma once gravity leaked in through a tilt error (square-walk car tuning
-  /// seeds 1, 8, 9: vertical error 17-25 m against GNSS's 5-8 m; docs/BENCHMARKS.md,
-  /// "Issue 11, session 12"). The gyro's prior stays at 0.005 rad/s although raw gyros
-  /// reach 0.02: the population's 0.0115 helped the raw walks more (square-walk car held
-  /// out 1.18 -> 0.90 x GNSS) but took the default canyon's 15-dof ANEES out of its band
-  /// (16.2 -> 20.1, FusionTargets.CanyonOutageTuningSeeds): open (issue 11).
-  double gyro_bias = 0.005;   ///< [rad/s]
-  double accel_bias = 0.087;  ///< [m/s^2]
+  double gyro_bias = 0.005;       ///< [rad/s]
+  double accel_bias = 0.05;       ///< [m/s^2]
 };
 
 struct InitializerConfig {
