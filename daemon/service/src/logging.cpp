@@ -1,5 +1,6 @@
 #include "geoposed/service/logging.hpp"
 
+#include <google/protobuf/stubs/logging.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/sinks/systemd_sink.h>
 #include <spdlog/spdlog.h>
@@ -23,7 +24,18 @@ bool stderr_is_journal() {
          static_cast<unsigned long long>(st.st_ino) == ino;
 }
 
+void protobuf_log(google::protobuf::LogLevel level, const char* file, int line,
+                  const std::string& message) {
+  if (level >= google::protobuf::LOGLEVEL_FATAL) {
+    spdlog::error("protobuf: {} ({}:{})", message, file ? file : "?", line);
+  } else {
+    spdlog::debug("protobuf: {} ({}:{})", message, file ? file : "?", line);
+  }
+}
+
 }  // namespace
+
+void install_protobuf_log_handler() { google::protobuf::SetLogHandler(&protobuf_log); }
 
 void configure_logging(const std::string& level, int to_journal) {
   const bool journal = to_journal < 0 ? stderr_is_journal() : to_journal > 0;
@@ -37,6 +49,7 @@ void configure_logging(const std::string& level, int to_journal) {
   }
   logger->set_level(spdlog::level::from_str(level));
   spdlog::set_default_logger(logger);
+  install_protobuf_log_handler();
 }
 
 bool LogRateLimiter::allow(const std::string& key, std::uint64_t* suppressed) {

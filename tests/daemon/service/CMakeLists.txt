@@ -20,7 +20,8 @@ add_dependencies(gpsd_clients_tests fake_publisher)
 
 geoposed_test(service_tests SOURCES publisher_test.cpp publisher_clients_test.cpp
   gpsd_reports_test.cpp config_test.cpp logging_test.cpp
-  LIBS geoposed::service geoposed::nmea geoposed::client geoposed::core nlohmann_json::nlohmann_json)
+  LIBS geoposed::service geoposed::nmea geoposed::client geoposed::core nlohmann_json::nlohmann_json
+  spdlog::spdlog)  # the compiled spdlog the library logs through (logging_test sets its logger)
 target_compile_definitions(service_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 

@@ -3,7 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <sstream>
+
 #include "geoposed/service/logging.hpp"
+#include "geoposed/v1/geoposed.pb.h"
 
 namespace geoposed::service {
 namespace {
@@ -41,6 +47,29 @@ TEST(LogRateLimiter, APeriodStartsAtTheFirstOccurrenceAfterTheLastEnded) {
   std::uint64_t suppressed = 0;
   EXPECT_TRUE(limiter.allow("k", &suppressed));
   EXPECT_EQ(suppressed, 1u);
+}
+
+// A string field that is not UTF-8 (what a hostile client's frame carries) makes protobuf
+// log; the line goes to the daemon's logger at debug level, not to stderr.
+TEST(ProtobufLogs, GoToTheLoggerAtDebugLevel) {
+  std::ostringstream out;
+  auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(out);
+  auto logger = std::make_shared<spdlog::logger>("protobuf-test", sink);
+  logger->set_level(spdlog::level::debug);
+  const auto previous = spdlog::default_logger();
+  spdlog::set_default_logger(logger);
+  install_protobuf_log_handler();
+  geoposed::v1::ServerHello hello;
+  hello.set_software_version(std::string("\xff\xfe", 2));
+  const std::string bytes = hello.SerializeAsString();
+  geoposed::v1::ServerHello back;
+  EXPECT_FALSE(back.ParseFromString(bytes));  // proto3: a string must be UTF-8
+  logger->flush();
+  const std::string text = out.str();
+  EXPECT_NE(text.find("protobuf: "), std::string::npos) << text;
+  EXPECT_NE(text.find("UTF-8"), std::string::npos) << text;
+  EXPECT_NE(text.find("[debug]"), std::string::npos) << text;
+  spdlog::set_default_logger(previous);
 }
 
 }  // namespace

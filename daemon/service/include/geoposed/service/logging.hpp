@@ -15,7 +15,14 @@ namespace geoposed::service {
 
 /// Installs the default logger "geoposed" at `level` ("trace" ... "off"). With
 /// `to_journal` unset, the journal is used when $JOURNAL_STREAM matches stderr.
+/// Also routes protobuf's own log lines to the logger (install_protobuf_log_handler).
 void configure_logging(const std::string& level, int to_journal = -1);
+
+/// protobuf writes a line to stderr for every string field that is not UTF-8, and a
+/// client's frame can carry any number of them (the parse fails and the session reports
+/// the protocol error once): routed to the default logger at debug level (a FATAL one at
+/// error), so a hostile client cannot fill the journal. Idempotent.
+void install_protobuf_log_handler();
 
 /// Lets a message with a given key through at most `burst` times per `period`; at the
 /// end of a period it reports how many were suppressed. Thread-safe.
