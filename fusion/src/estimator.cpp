@@ -456,9 +456,7 @@ void Estimator::add_mag(const MagSample& m) {
   const FilterState& st_at = history_[at].state;
   const Eigen::Vector3d up_B = st_at.x.q_WB.conjugate() * Eigen::Vector3d::UnitZ();
   if (calibrating) {
-    const double tilt_sigma = std::sqrt(std::max(
-        st_at.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() - yaw_variance(st_at),
-        1e-6));
+    const double tilt_sigma = std::sqrt(std::max(tilt_variance(st_at), 1e-6));
     const bool was_converged = mag_cal_.converged();
     if (mag_cal_.add(m.m_B, up_B, std::max(tilt_sigma, 0.01)))
       ++counters_.mag_calibration_samples;
@@ -791,8 +789,7 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
       // b's error normal to the field turns it, so does the tilt error.
       const double b_perp2 =
           std::max(m->calibration_cov.trace() - c_hat.dot(m->calibration_cov * c_hat), 0.0);
-      const double tilt_var = std::max(
-          st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() - yaw_variance(st), 0.0);
+      const double tilt_var = std::max(tilt_variance(st), 0.0);
       const double n2 = std::max(norm * norm, 1.0);
       const double var_incl = ref.inclination_sigma_rad * ref.inclination_sigma_rad + tilt_var +
                               (b_perp2 + noise2) / n2;

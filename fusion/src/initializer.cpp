@@ -16,13 +16,6 @@ Eigen::Quaterniond attitude_from_gravity(const Eigen::Vector3d& f_B, double yaw_
       .normalized();
 }
 
-namespace {
-double yaw_of_q(const Eigen::Quaterniond& q_WB) {
-  const Eigen::Matrix3d R = q_WB.toRotationMatrix();
-  return std::atan2(R(1, 0), R(0, 0));
-}
-}  // namespace
-
 // A rotation by psi about up turns azimuths clockwise-from-north by -psi.
 double yaw_from_magnetometer(const Eigen::Quaterniond& q_rp, const Eigen::Vector3d& m_B,
                              double declination_rad) {
@@ -111,7 +104,7 @@ std::optional<FilterState> Initializer::try_initialise(const ImuSample& s,
     case YawSource::kUnaligned: {
       constexpr double kUniformSigma = 1.8137993642342178;  // pi / sqrt(3)
       if (gsf_.started()) {
-        q_WB = Eigen::AngleAxisd(yaw_of_q(gsf_.q_WB()), Eigen::Vector3d::UnitZ()) * q_rp;
+        q_WB = Eigen::AngleAxisd(yaw_of(gsf_.q_WB()), Eigen::Vector3d::UnitZ()) * q_rp;
         sigma_yaw = std::clamp(gsf_.yaw_sigma(), config_.gsf_max_sigma_rad, kUniformSigma);
       } else {
         q_WB = q_rp;

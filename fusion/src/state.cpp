@@ -54,4 +54,8 @@ double yaw_variance(const FilterState& st) {
   return u.dot(st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta) * u);
 }
 
+double tilt_variance(const FilterState& st) {
+  return st.P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() - yaw_variance(st);
+}
+
 }  // namespace geoposed::fusion

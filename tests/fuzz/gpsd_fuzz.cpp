@@ -19,7 +19,7 @@
 #include <string_view>
 #include <vector>
 
-#include "fuzz_link.hpp"
+#include "../daemon/service/recording_link.hpp"  // the unit tests' socketless Link
 #include "fuzz_target.hpp"
 #include "geoposed/service/gpsd_protocol.hpp"
 #include "geoposed/service/gpsd_requests.hpp"
@@ -126,18 +126,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fix.hdop = 0.9;
   protocol.publish(fix);
   protocol.publish(state_at(t, fix));  // the state ?POLL reports
-  FuzzLink link("gpsd client #1");
+  testing::RecordingLink link;
   std::unique_ptr<Session> session = protocol.open(link);
-  link.session = session.get();
+  link.attach(session.get());
   session->greet();
-  for (std::size_t at = 0; at < bytes.size() && link.open; at += chunk)
+  for (std::size_t at = 0; at < bytes.size() && link.is_open(); at += chunk)
     session->on_input(bytes.substr(at, chunk));
-  if (link.open) {
+  if (link.is_open()) {
     FUZZ_CHECK(cut_ok);
     FUZZ_CHECK(link.requests == static_cast<int>(cut.size()));
   } else {
     FUZZ_CHECK(!cut_ok);
-    FUZZ_CHECK(link.error && link.why == "request longer than 8192 bytes");
+    FUZZ_CHECK(link.closed_for_error && link.closed_why == "request longer than 8192 bytes");
   }
   FUZZ_CHECK(check_lines(link.frames) >= 1 + static_cast<std::size_t>(link.requests));
   // The fan-out to what the client asked for.
@@ -146,7 +146,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   protocol.publish(state_at(t, fix));
   protocol.publish(fix);
   check_lines(link.frames);
-  if (link.open) link.close("fuzz input done", false);
+  if (link.is_open()) link.close("fuzz input done", false);
   FUZZ_CHECK(protocol.watching() == watching_before);
   return 0;
 }

@@ -25,7 +25,7 @@
 
 #include <google/protobuf/stubs/logging.h>
 
-#include "fuzz_link.hpp"
+#include "../daemon/service/recording_link.hpp"  // the unit tests' socketless Link
 #include "fuzz_target.hpp"
 #include "geoposed/proto/framing.hpp"
 #include "geoposed/service/pose_protocol.hpp"
@@ -106,16 +106,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (e.has_record_request()) record_ids.push_back(e.record_request().request_id());
   }
 
-  FuzzLink link("pose client #1");
+  testing::RecordingLink link;
   std::unique_ptr<Session> session = p.open(link);
-  link.session = session.get();
+  link.attach(session.get());
   session->greet();
-  for (std::size_t at = 0; at < bytes.size() && link.open; at += chunk)
+  for (std::size_t at = 0; at < bytes.size() && link.is_open(); at += chunk)
     session->on_input(bytes.substr(at, chunk));
 
   FUZZ_CHECK(link.requests == envelopes);
-  FUZZ_CHECK(link.open == !broken);
-  if (!link.open) FUZZ_CHECK(link.error && link.why.rfind("protocol error: ", 0) == 0);
+  FUZZ_CHECK(link.is_open() == !broken);
+  if (!link.is_open())
+    FUZZ_CHECK(link.closed_for_error && link.closed_why.rfind("protocol error: ", 0) == 0);
   const std::vector<v1::Envelope> sent = decode_sent(link.frames);
   FUZZ_CHECK(!sent.empty() && sent[0].has_hello());
   int statuses = 0;
@@ -148,7 +149,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   p.publish(cal, "cam0", 4);
   p.on_timer(PoseProtocol::Clock::now() + std::chrono::hours(1));
   (void)decode_sent(link.frames);
-  if (link.open) link.close("fuzz input done", false);
+  if (link.is_open()) link.close("fuzz input done", false);
   FUZZ_CHECK(p.subscribed() == 0);
   return 0;
 }

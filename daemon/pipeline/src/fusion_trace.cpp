@@ -71,10 +71,7 @@ void FusionTrace::add(const GnssFix& fix, const fusion::Estimator& e) {
          << sd(var_ba_U) << ',' << x.c_gnss_U << ','
          << sd(P(ErrorIndex::kGnssBiasU, ErrorIndex::kGnssBiasU)) << ',' << x.q_WB.w() << ','
          << x.q_WB.x() << ',' << x.q_WB.y() << ',' << x.q_WB.z() << ','
-         << std::sqrt(std::max(P.block<3, 3>(ErrorIndex::kTheta, ErrorIndex::kTheta).trace() -
-                                   fusion::yaw_variance(e.state()),
-                               0.0)) *
-                kDeg;
+         << sd(fusion::tilt_variance(e.state())) * kDeg;
   } else {
     out_ << ",,,,,,,,,,,,,,,,,";
   }

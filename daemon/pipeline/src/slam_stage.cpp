@@ -62,32 +62,29 @@ struct SlamStage::Impl {
     const CameraFrame& frame = in.frame;
     const auto t0 = Clock::now();
     cv::Mat image;
+    std::string named;  // how a skip names the image: its file, or nothing (in memory)
     std::error_code ec;
-    if (in.image) {  // in memory (live)
-      if (in.image->empty()) {
+    if (in.image) {  // in memory (live): shares the pixels (SLAM only reads them)
+      if (in.image->empty())
         skip(frame, "unreadable", "an empty image");
-      } else if (in.image->cols != camera.width || in.image->rows != camera.height) {
-        skip(frame, "wrong_size",
-             fmt::format("{}x{}, cam0 is {}x{}", in.image->cols, in.image->rows, camera.width,
-                         camera.height));
-      } else {
-        image = *in.image;  // shares the pixels (SLAM only reads them)
-      }
+      else
+        image = *in.image;
     } else if (!std::filesystem::is_regular_file(frame.image_path, ec)) {
       skip(frame, "missing", frame.image_path.string() + ": no such file");
     } else {
+      named = frame.image_path.string() + ": ";
       try {
         image = load_image(frame);
-        if (image.cols != camera.width || image.rows != camera.height) {
-          skip(frame, "wrong_size",
-               fmt::format("{}: {}x{}, cam0 is {}x{}", frame.image_path.string(), image.cols,
-                           image.rows, camera.width, camera.height));
-          image = cv::Mat();
-        }
       } catch (const std::exception& e) {  // InputError naming the file; never a crash
         skip(frame, "unreadable", e.what());
         image = cv::Mat();
       }
+    }
+    if (!image.empty() && (image.cols != camera.width || image.rows != camera.height)) {
+      skip(frame, "wrong_size",
+           fmt::format("{}{}x{}, cam0 is {}x{}", named, image.cols, image.rows, camera.width,
+                       camera.height));
+      image = cv::Mat();
     }
     stats.timings.image_load_s += std::chrono::duration<double>(Clock::now() - t0).count();
     return image;

@@ -86,4 +86,9 @@ double yaw_of(const Eigen::Quaterniond& q_WB);
 /// Variance of the filter's yaw: its body-frame orientation error along world up [rad^2].
 double yaw_variance(const FilterState& st);
 
+/// Variance of the filter's tilt: the orientation error normal to world up, summed over
+/// its two axes (the orientation block's trace minus yaw_variance) [rad^2]. Not clamped:
+/// rounding can make it slightly negative.
+double tilt_variance(const FilterState& st);
+
 }  // namespace geoposed::fusion
