@@ -332,7 +332,8 @@ double angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
 // (geoposectl record start/stop) exactly what was fed while it publishes, status shows
 // the recording, bad requests get exit 1 and a reason; the replay of the recording
 // (--no-slam, body poses at every IMU sample as `run` publishes them) gives the filter
-// track the service published, within 1 mm and 0.01 deg, on every pose both have.
+// track the service published, within 1 mm and 0.01 deg, except at the rare pose a
+// magnetometer sample arrived behind (the contract, below).
 TEST_F(ServiceRecording, RecordsOnRequestAndTheReplayMatchesTheLiveTrack) {
   const fs::path recs = rig_.dir() / "recs", out = rig_.dir() / "live";
   auto server = start_service(8, "record: {directory: " + recs.string() + "}\n");
@@ -404,10 +405,6 @@ TEST_F(ServiceRecording, RecordsOnRequestAndTheReplayMatchesTheLiveTrack) {
                        "--no-slam", "--imu-poses"});
   ASSERT_EQ(rp.exit_code, 0) << rp.err;
   const std::map<std::int64_t, Pose> live = collector.poses();
-  std::size_t both = 0, differing = 0;
-  std::string differ_times;
-  double worst_m = 0, worst_deg = 0;
-  std::int64_t worst_t = 0;
   const std::vector<StampedPose> track = read_tum(replayed / "filter.tum");
   std::set<std::int64_t> replay_t;
   for (const StampedPose& p : track) replay_t.insert(p.t_ns);
@@ -418,28 +415,52 @@ TEST_F(ServiceRecording, RecordsOnRequestAndTheReplayMatchesTheLiveTrack) {
       if (live_only++ == 0) first_live_only = t;
       last_live_only = t;
     }
+  // Per common pose, in time order: equal (beyond filter.tum's 9 decimals, 0.5 nm per
+  // axis, a pose that is not the same), within the target, or off it.
+  std::size_t both = 0, differing = 0, off_target = 0, off_runs_unended = 0;
+  std::string differ_times;
+  double worst_m = 0, worst_deg = 0;
+  std::int64_t worst_t = 0;
+  bool in_off_run = false, last_equal = false;
   for (const StampedPose& p : track) {
     const auto it = live.find(p.t_ns);
     if (it == live.end()) continue;
     ++both;
     const double d = (it->second.p - p.pose.p).norm(), a = angle_deg(it->second.q, p.pose.q);
-    // Beyond filter.tum's 9 decimals (0.5 nm per axis): a pose that is not the same.
-    if (d > 1e-8 || a > 1e-6) {
-      if (differing++ < 5) differ_times += " " + std::to_string(p.t_ns);
+    const bool equal = d <= 1e-8 && a <= 1e-6;
+    if (!equal && differing++ < 5) differ_times += " " + std::to_string(p.t_ns);
+    if (d > 1e-3 || a > 0.01) {
+      ++off_target;
+      in_off_run = true;
+    } else if (equal) {
+      in_off_run = false;
     }
+    last_equal = equal;
     if (d > worst_m) worst_t = p.t_ns;
     worst_m = std::max(worst_m, d);
     worst_deg = std::max(worst_deg, a);
   }
+  off_runs_unended += in_off_run;
   std::cerr << "live vs replay: " << both << " poses in both (live " << live.size()
             << "), worst " << worst_m * 1e3 << " mm (at " << worst_t << "), " << worst_deg
-            << " deg; " << live_only << " live poses not in filter.tum (" << first_live_only
-            << " .. " << last_live_only << "), filter.tum " << track.size() << " rows from "
+            << " deg; " << off_target << " beyond 1 mm / 0.01 deg; " << live_only
+            << " live poses not in filter.tum (" << first_live_only << " .. " << last_live_only
+            << "), filter.tum " << track.size() << " rows from "
             << (track.empty() ? 0 : track.front().t_ns) << "; " << differing
             << " poses differ beyond the file's precision (" << differ_times << " )\n";
   EXPECT_GT(both, live.size() * 9 / 10);  // the track at the IMU rate
-  EXPECT_LE(worst_m, 1e-3);
-  EXPECT_LE(worst_deg, 0.01);
+  // The contract (docs/recording.md, "Live versus replay"): the replay is the published
+  // track except at a pose published while a magnetometer sample it uses was still behind
+  // it in the fusion queue (stamped earlier, arrived later: a loaded machine's driver
+  // thread). The estimator applies that sample at its own time, so the poses after it
+  // are equal again. So: within the target on all but 1 % of the poses, every pose off
+  // it followed by an equal one (an arrival-order difference does not carry on), the
+  // last one equal, and none far off (ArrivalOrder's worst: 3.7 mm / 0.58 deg).
+  EXPECT_LE(off_target, both / 100) << "poses beyond 1 mm / 0.01 deg";
+  EXPECT_EQ(off_runs_unended, 0u) << "a difference that did not end before the track did";
+  EXPECT_TRUE(last_equal);
+  EXPECT_LE(worst_m, 0.02);
+  EXPECT_LE(worst_deg, 1.0);
 }
 
 // A full disk (/dev/full behind imu0/data.csv) ends the service's recording: the error
