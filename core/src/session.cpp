@@ -127,11 +127,20 @@ ImuNoiseModel read_imu(const YamlDoc& f, const YAML::Node& imu, const std::strin
   m.accelerometer_noise_density = req("accelerometer_noise_density");
   m.accelerometer_random_walk = req("accelerometer_random_walk");
   m.update_rate_hz = optional_number(f, imu, euroc ? "rate_hz" : "update_rate", w, 0.0);
+  // The device's declared bias spread (core/calibration.hpp): a sigma, so > 0, and below
+  // what no working IMU has (1 rad/s, 10 m/s^2).
+  if (imu["gyroscope_bias_sigma"])
+    m.gyroscope_bias_sigma =
+        f.number(imu["gyroscope_bias_sigma"], w + ".gyroscope_bias_sigma", 1e-7, 1.0);
+  if (imu["accelerometer_bias_sigma"])
+    m.accelerometer_bias_sigma =
+        f.number(imu["accelerometer_bias_sigma"], w + ".accelerometer_bias_sigma", 1e-6, 10.0);
   if (!euroc)
     f.check_keys(imu, w,
                  {"update_rate", "gyroscope_noise_density", "gyroscope_random_walk",
-                  "accelerometer_noise_density", "accelerometer_random_walk", "rostopic", "T_i_b",
-                  "model", "time_offset"},
+                  "accelerometer_noise_density", "accelerometer_random_walk",
+                  "gyroscope_bias_sigma", "accelerometer_bias_sigma", "rostopic", "T_i_b", "model",
+                  "time_offset"},
                  UnknownKeys::kNote, &notes);
   return m;
 }

@@ -60,6 +60,10 @@ std::string session_yaml(const SessionMetadata& m) {
         "  accelerometer_noise_density: {}\n  accelerometer_random_walk: {}\n",
         n.update_rate_hz, n.gyroscope_noise_density, n.gyroscope_random_walk,
         n.accelerometer_noise_density, n.accelerometer_random_walk);
+    if (n.gyroscope_bias_sigma)
+      y += fmt::format("  gyroscope_bias_sigma: {}\n", *n.gyroscope_bias_sigma);
+    if (n.accelerometer_bias_sigma)
+      y += fmt::format("  accelerometer_bias_sigma: {}\n", *n.accelerometer_bias_sigma);
   }
   if (c.gnss0) {
     const Eigen::Vector3d& p = c.gnss0->p_imu_antenna;

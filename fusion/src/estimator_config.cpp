@@ -11,6 +11,10 @@ EstimatorConfig EstimatorConfig::from_calibration(const SessionCalibration& cali
   if (calibration.imu0) {
     c.imu_noise = ImuNoiseDensities::from(*calibration.imu0);
     if (calibration.imu0->update_rate_hz > 0.0) c.imu_rate_hz = calibration.imu0->update_rate_hz;
+    if (calibration.imu0->gyroscope_bias_sigma)
+      c.init.sigmas.gyro_bias = *calibration.imu0->gyroscope_bias_sigma;
+    if (calibration.imu0->accelerometer_bias_sigma)
+      c.init.sigmas.accel_bias = *calibration.imu0->accelerometer_bias_sigma;
   }
   if (calibration.gnss0) c.p_BA = calibration.gnss0->p_imu_antenna;
   if (calibration.mag0 && calibration.mag0->declination_deg) {

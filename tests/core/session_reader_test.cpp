@@ -390,6 +390,48 @@ TEST(SessionReader, AResolutionOutOfRangeIsAnError) {
   }
 }
 
+// imu0's declared bias spread (core/calibration.hpp): optional, read when given, and a
+// sigma out of its range is an error naming the file and the key.
+TEST(SessionReader, TheImuBiasSpreadIsReadWhenDeclaredAndCheckedForRange) {
+  const std::string imu =
+      "imu0:\n  update_rate: 200\n  gyroscope_noise_density: 1.7e-4\n"
+      "  gyroscope_random_walk: 2e-5\n  accelerometer_noise_density: 2e-3\n"
+      "  accelerometer_random_walk: 3e-4\n";
+  {
+    TempDir dir;
+    write_file(dir / "imu0/data.csv", "#t,wx,wy,wz,ax,ay,az\n");
+    write_file(dir / "session.yaml", minimal_yaml(imu));
+    const SessionLayout layout = open_session(dir.path());
+    EXPECT_FALSE(layout.metadata.calibration.imu0->gyroscope_bias_sigma);  // raw or unknown
+    EXPECT_FALSE(layout.metadata.calibration.imu0->accelerometer_bias_sigma);
+    EXPECT_TRUE(layout.notes.empty()) << layout.notes.front();
+  }
+  {
+    TempDir dir;
+    write_file(dir / "imu0/data.csv", "#t,wx,wy,wz,ax,ay,az\n");
+    write_file(dir / "session.yaml", minimal_yaml(imu + "  gyroscope_bias_sigma: 0.002\n"
+                                                        "  accelerometer_bias_sigma: 0.04\n"));
+    const SessionLayout layout = open_session(dir.path());
+    EXPECT_EQ(layout.metadata.calibration.imu0->gyroscope_bias_sigma, 0.002);
+    EXPECT_EQ(layout.metadata.calibration.imu0->accelerometer_bias_sigma, 0.04);
+    EXPECT_TRUE(layout.notes.empty()) << layout.notes.front();  // known keys
+  }
+  for (const char* bad : {"  gyroscope_bias_sigma: 0\n", "  gyroscope_bias_sigma: 2\n",
+                          "  accelerometer_bias_sigma: -0.1\n", "  accelerometer_bias_sigma: .nan\n"}) {
+    TempDir dir;
+    write_file(dir / "imu0/data.csv", "#t,wx,wy,wz,ax,ay,az\n");
+    write_file(dir / "session.yaml", minimal_yaml(imu + bad));
+    try {
+      open_session(dir.path());
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), dir / "session.yaml");
+      const std::string key = std::string(bad).substr(2, std::string(bad).find(':') - 2);
+      EXPECT_NE(std::string(e.what()).find("imu0." + key), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(SessionReader, NonFiniteYamlNumbersAreErrorsNamingFileLineAndKey) {
   for (const char* bad : {".nan", ".inf", "-.inf", ".NaN"}) {
     TempDir dir;

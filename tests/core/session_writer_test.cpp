@@ -27,7 +27,7 @@ SessionMetadata full_metadata() {
   cam.timeshift_cam_imu_s = 0.0025;
   cam.rate_hz = 20;
   m.calibration.cam0 = cam;
-  m.calibration.imu0 = ImuNoiseModel{200, 1.7e-4, 2e-5, 2e-3, 3e-4};
+  m.calibration.imu0 = ImuNoiseModel{200, 1.7e-4, 2e-5, 2e-3, 3e-4, 0.004, 0.06};
   m.calibration.gnss0 = GnssCalibration{Eigen::Vector3d(0, 0.1, 0.05)};
   m.calibration.mag0 = MagCalibration{4.5, 1.5};  // declared hard-iron sigma 1.5 uT
   return m;
@@ -70,6 +70,8 @@ TEST(SessionWriter, RoundTripsThroughTheReaderExactly) {
   ASSERT_TRUE(layout.metadata.calibration.mag0->hard_iron_sigma_uT);
   EXPECT_EQ(*layout.metadata.calibration.mag0->hard_iron_sigma_uT, 1.5);
   EXPECT_EQ(layout.metadata.calibration.gnss0->p_imu_antenna.y(), 0.1);
+  EXPECT_EQ(layout.metadata.calibration.imu0->gyroscope_bias_sigma, 0.004);
+  EXPECT_EQ(layout.metadata.calibration.imu0->accelerometer_bias_sigma, 0.06);
 
   SessionReader reader(layout);
   int imu = 0;

@@ -125,8 +125,13 @@ class LiveRig {
       << "\n    gyroscope_noise_density: " << num(c.imu0->gyroscope_noise_density)
       << "\n    gyroscope_random_walk: " << num(c.imu0->gyroscope_random_walk)
       << "\n    accelerometer_noise_density: " << num(c.imu0->accelerometer_noise_density)
-      << "\n    accelerometer_random_walk: " << num(c.imu0->accelerometer_random_walk)
-      << "\n  gnss0: {p_imu_antenna: [" << num(c.gnss0->p_imu_antenna.x()) << ", "
+      << "\n    accelerometer_random_walk: " << num(c.imu0->accelerometer_random_walk);
+    // ... and its declared bias spread (the default sensor's, as session.yaml says it).
+    if (c.imu0->gyroscope_bias_sigma)
+      y << "\n    gyroscope_bias_sigma: " << num(*c.imu0->gyroscope_bias_sigma);
+    if (c.imu0->accelerometer_bias_sigma)
+      y << "\n    accelerometer_bias_sigma: " << num(*c.imu0->accelerometer_bias_sigma);
+    y << "\n  gnss0: {p_imu_antenna: [" << num(c.gnss0->p_imu_antenna.x()) << ", "
       << num(c.gnss0->p_imu_antenna.y()) << ", " << num(c.gnss0->p_imu_antenna.z()) << "]}\n";
     // The session's magnetometer as its calibration says (the simulator's default sensor
     // declares its residual hard iron: a calibrated sensor, whose heading is used at once).

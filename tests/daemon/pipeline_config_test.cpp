@@ -284,6 +284,10 @@ TEST(PipelineConfig, ErrorsNameKeyAndLine) {
                "calibration.gnss0.p_imu_antenna: expected a list of 3 numbers, got 2");
   expect_error("calibration:\n  mag0: {hard_iron_sigma_uT: -1}\n", 2,
                "calibration.mag0.hard_iron_sigma_uT: must be > 0");
+  expect_error("calibration:\n  imu0: {gyroscope_noise_density: 1e-4, gyroscope_random_walk: 1e-5, "
+               "accelerometer_noise_density: 1e-3, accelerometer_random_walk: 1e-4,\n"
+               "    gyroscope_bias_sigma: 0}\n",
+               3, "calibration.imu0.gyroscope_bias_sigma: 0 is out of range");
   expect_error("calibration:\n  mag0: {hard_iron: 1}\n", 2,
                "calibration.mag0.hard_iron: unknown key");
   // One key for one fact: the filter section no longer takes the sensor's calibration.
@@ -364,6 +368,8 @@ TEST(PipelineConfig, InlineCalibrationWithSessionKeys) {
     gyroscope_random_walk: 1.0e-5
     accelerometer_noise_density: 1.0e-3
     accelerometer_random_walk: 1.0e-4
+    gyroscope_bias_sigma: 0.003
+    accelerometer_bias_sigma: 0.02
   gnss0: {p_imu_antenna: [0.1, 0.2, 0.3]}
   mag0: {declination_deg: 4.5, hard_iron_sigma_uT: 2}
 )",
@@ -382,6 +388,9 @@ TEST(PipelineConfig, InlineCalibrationWithSessionKeys) {
   ASSERT_TRUE(c.calibration.imu0);
   EXPECT_EQ(c.calibration.imu0->update_rate_hz, 400);
   EXPECT_EQ(c.calibration.imu0->accelerometer_random_walk, 1.0e-4);
+  // A calibrated IMU says how well (the filter's bias priors).
+  EXPECT_EQ(c.calibration.imu0->gyroscope_bias_sigma, 0.003);
+  EXPECT_EQ(c.calibration.imu0->accelerometer_bias_sigma, 0.02);
   ASSERT_TRUE(c.calibration.gnss0);
   EXPECT_EQ(c.calibration.gnss0->p_imu_antenna, Eigen::Vector3d(0.1, 0.2, 0.3));
   ASSERT_TRUE(c.calibration.mag0 && c.calibration.mag0->declination_deg);
@@ -499,7 +508,7 @@ TEST(PipelineConfig, MergeLetsTheSessionWin) {
   session.imu0 = ImuNoiseModel{0, 1e-4, 1e-5, 1e-3, 1e-4};  // no update rate
   session.mag0 = MagCalibration{};                          // no declination
   session.gnss0 = GnssCalibration{Eigen::Vector3d(0, 0, 1)};
-  config.imu0 = ImuNoiseModel{400, 9, 9, 9, 9};
+  config.imu0 = ImuNoiseModel{400, 9, 9, 9, 9, 0.001, 0.01};  // the session declares none
   config.mag0 = MagCalibration{3.0, 2.0};  // hard iron 2 uT: the session does not say it
   config.gnss0 = GnssCalibration{Eigen::Vector3d(5, 5, 5)};
   config.cam0 = CameraCalibration{};
@@ -507,6 +516,8 @@ TEST(PipelineConfig, MergeLetsTheSessionWin) {
   const SessionCalibration m = merge_calibration(session, config);
   EXPECT_EQ(m.imu0->gyroscope_noise_density, 1e-4);  // the session's
   EXPECT_EQ(m.imu0->update_rate_hz, 400);            // the session had none
+  EXPECT_EQ(m.imu0->gyroscope_bias_sigma, 0.001);    // nor a bias spread
+  EXPECT_EQ(m.imu0->accelerometer_bias_sigma, 0.01);
   EXPECT_EQ(m.gnss0->p_imu_antenna, Eigen::Vector3d(0, 0, 1));
   EXPECT_EQ(*m.mag0->declination_deg, 3.0);
   ASSERT_TRUE(m.mag0->hard_iron_sigma_uT);

@@ -9,5 +9,5 @@ geoposed_test(fusion_tests
           zero_velocity_update_test.cpp pose_update_test.cpp stationary_detector_test.cpp
           initializer_test.cpp yaw_gsf_test.cpp estimator_test.cpp consistency_test.cpp
           mag_calibration_test.cpp yaw_reset_test.cpp vertical_channel_test.cpp
-          gnss_only_estimate_test.cpp declination_test.cpp
+          gnss_only_estimate_test.cpp declination_test.cpp estimator_config_test.cpp
   LIBS geoposed::fusion geoposed_fusion_test_support)

@@ -187,6 +187,12 @@ EstimatorConfig config_for(const SensorSetup& s) {
   c.mag.noise.sigma_heading_rad = 0.0;  // the synthetic field has no disturbances
   c.mag.max_rate_hz = s.mag_rate_hz;
   c.mag.calibrate = false;  // the synthetic magnetometer is calibrated (no hard iron)
+  // ... and so is the synthetic IMU (its biases start at b_g0, b_a0, zero unless a test
+  // sets them): it declares the spread the simulator's default sensor declares
+  // (session.yaml imu0.gyroscope_bias_sigma / accelerometer_bias_sigma), not a raw
+  // part's, which is the filter's default (initializer.hpp, InitialSigmas).
+  c.init.sigmas.gyro_bias = 0.005;
+  c.init.sigmas.accel_bias = 0.05;
   c.gnss.error_correlation_s = 0.0;  // the synthetic GNSS errors are white
   c.gnss.sigma_scale = 1.0;          // and exactly as reported
   // White unless the setup adds a Gauss-Markov vertical error: then the filter models it.

@@ -107,10 +107,13 @@ ImuNoiseModel read_imu(const YamlDoc& d, const YAML::Node& imu, const std::strin
   std::set<std::string> seen;
   d.each(imu, w,
          {"update_rate", "gyroscope_noise_density", "gyroscope_random_walk",
-          "accelerometer_noise_density", "accelerometer_random_walk", "rostopic", "T_i_b", "model",
-          "time_offset"},
+          "accelerometer_noise_density", "accelerometer_random_walk", "gyroscope_bias_sigma",
+          "accelerometer_bias_sigma", "rostopic", "T_i_b", "model", "time_offset"},
          [&](const std::string& key, const YAML::Node& v) {
            const std::string k = w + "." + key;
+           if (key == "gyroscope_bias_sigma") m.gyroscope_bias_sigma = d.number(v, k, 1e-7, 1.0);
+           if (key == "accelerometer_bias_sigma")
+             m.accelerometer_bias_sigma = d.number(v, k, 1e-6, 10.0);
            if (key == "update_rate") m.update_rate_hz = d.positive(v, k);
            if (key == "gyroscope_noise_density") m.gyroscope_noise_density = d.positive(v, k);
            if (key == "gyroscope_random_walk") m.gyroscope_random_walk = d.positive(v, k);
@@ -540,8 +543,12 @@ SessionCalibration merge_calibration(const SessionCalibration& session,
     m.cam0->rate_hz = config.cam0->rate_hz;
   if (!m.imu0)
     m.imu0 = config.imu0;
-  else if (config.imu0 && m.imu0->update_rate_hz == 0)
-    m.imu0->update_rate_hz = config.imu0->update_rate_hz;
+  else if (config.imu0) {
+    if (m.imu0->update_rate_hz == 0) m.imu0->update_rate_hz = config.imu0->update_rate_hz;
+    if (!m.imu0->gyroscope_bias_sigma) m.imu0->gyroscope_bias_sigma = config.imu0->gyroscope_bias_sigma;
+    if (!m.imu0->accelerometer_bias_sigma)
+      m.imu0->accelerometer_bias_sigma = config.imu0->accelerometer_bias_sigma;
+  }
   if (!m.gnss0) m.gnss0 = config.gnss0;
   if (!m.mag0)
     m.mag0 = config.mag0;

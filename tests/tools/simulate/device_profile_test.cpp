@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "geoposed/core/session_reader.hpp"
 #include "geoposed/simulate/device_profile.hpp"
 #include "geoposed/simulate/mag_model.hpp"
 #include "geoposed/simulate/simulator.hpp"
@@ -242,6 +243,39 @@ TEST(DeviceProfile, TheWrittenSessionCarriesTheDrawnDefects) {
   EXPECT_EQ(sim.metadata().calibration.imu0->gyroscope_noise_density, d.gyroscope_noise_density);
   EXPECT_EQ(yaml.find("hard_iron"), std::string::npos);
   EXPECT_EQ(yaml.find("raw-iio"), std::string::npos);
+  // A raw part declares nothing of its biases (the filter assumes a raw part's spread).
+  EXPECT_EQ(yaml.find("bias_sigma"), std::string::npos);
+  EXPECT_FALSE(sim.metadata().calibration.imu0->gyroscope_bias_sigma);
+}
+
+// The default (calibrated) sensor declares its bias spread in session.yaml, as a
+// datasheet would, no tighter than its draws; a scenario can declare other figures or
+// none (null).
+TEST(DeviceProfile, TheDefaultSensorDeclaresItsBiasSpreadAndAScenarioCanChangeIt) {
+  SimulateOptions o;
+  o.duration_s = 2;
+  o.camera = false;
+  {
+    Simulator sim(testing::smoke_with(""), o);
+    const ImuNoiseModel& n = *sim.metadata().calibration.imu0;
+    ASSERT_TRUE(n.gyroscope_bias_sigma && n.accelerometer_bias_sigma);
+    EXPECT_GE(*n.gyroscope_bias_sigma, sim.scenario().imu0.initial_gyro_bias_sigma);
+    EXPECT_GE(*n.accelerometer_bias_sigma, sim.scenario().imu0.initial_accel_bias_sigma);
+    geoposed::testing::TempDir dir;
+    sim.write(dir.path());
+    const SessionLayout read = open_session(dir.path());  // as a reader sees it
+    EXPECT_EQ(read.metadata.calibration.imu0->gyroscope_bias_sigma, n.gyroscope_bias_sigma);
+    EXPECT_EQ(read.metadata.calibration.imu0->accelerometer_bias_sigma,
+              n.accelerometer_bias_sigma);
+  }
+  {
+    Simulator sim(testing::smoke_with("imu0: {gyroscope_bias_sigma: 0.01, "
+                                      "accelerometer_bias_sigma: null}"),
+                  o);
+    const ImuNoiseModel& n = *sim.metadata().calibration.imu0;
+    EXPECT_EQ(n.gyroscope_bias_sigma, 0.01);
+    EXPECT_FALSE(n.accelerometer_bias_sigma);
+  }
 }
 
 TEST(DeviceProfile, TheReceiverSendsTheDrawnSentencesWithTheDrawnLatency) {

@@ -237,6 +237,8 @@ void apply_device(const DeviceDraw& d, Scenario& s) {
   imu.noise_factor = d.imu_noise_factor;
   imu.initial_accel_bias = d.accel_bias_mps2;
   imu.initial_gyro_bias = d.gyro_bias_rps;
+  imu.noise.gyroscope_bias_sigma.reset();  // a raw part declares nothing (imu_model.hpp)
+  imu.noise.accelerometer_bias_sigma.reset();
 
   GnssConfig& g = s.gnss0;
   g.latency_min_ms = std::max(0.0, d.latency_ms - 10.0);

@@ -338,14 +338,28 @@ void read_imu(const Reader& r, const YAML::Node& n, ImuConfig& c) {
   const std::string p = "imu0";
   r.keys(n, p,
          {"update_rate", "gyroscope_noise_density", "gyroscope_random_walk",
-          "accelerometer_noise_density", "accelerometer_random_walk", "gravity_mps2",
-          "initial_gyro_bias_sigma", "initial_accel_bias_sigma", "initial_gyro_bias",
-          "initial_accel_bias"});
+          "accelerometer_noise_density", "accelerometer_random_walk", "gyroscope_bias_sigma",
+          "accelerometer_bias_sigma", "gravity_mps2", "initial_gyro_bias_sigma",
+          "initial_accel_bias_sigma", "initial_gyro_bias", "initial_accel_bias"});
   r.get(n, p, "update_rate", c.noise.update_rate_hz);
   r.get(n, p, "gyroscope_noise_density", c.noise.gyroscope_noise_density);
   r.get(n, p, "gyroscope_random_walk", c.noise.gyroscope_random_walk);
   r.get(n, p, "accelerometer_noise_density", c.noise.accelerometer_noise_density);
   r.get(n, p, "accelerometer_random_walk", c.noise.accelerometer_random_walk);
+  // What session.yaml declares (imu_model.hpp): a number, or null to declare nothing.
+  for (const auto& [key, declared] :
+       {std::pair{"gyroscope_bias_sigma", &c.noise.gyroscope_bias_sigma},
+        std::pair{"accelerometer_bias_sigma", &c.noise.accelerometer_bias_sigma}}) {
+    if (!n[key]) continue;
+    if (n[key].IsNull()) {
+      declared->reset();
+      continue;
+    }
+    double v = 0.0;
+    r.get(n, p, key, v);
+    r.positive(n, p, key, v);
+    *declared = v;
+  }
   r.get(n, p, "gravity_mps2", c.gravity_mps2);
   r.get(n, p, "initial_gyro_bias_sigma", c.initial_gyro_bias_sigma);
   r.get(n, p, "initial_accel_bias_sigma", c.initial_accel_bias_sigma);

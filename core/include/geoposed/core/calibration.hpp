@@ -46,6 +46,13 @@ struct ImuNoiseModel {
   double gyroscope_random_walk = 0.0;        ///< rad / s^2 / sqrt(Hz)
   double accelerometer_noise_density = 0.0;  ///< m / s^2 / sqrt(Hz)
   double accelerometer_random_walk = 0.0;    ///< m / s^3 / sqrt(Hz)
+  /// The spread of the sensor's bias when the filter starts (its turn-on bias left after
+  /// whatever calibration the device applies), per axis, 1 sigma (keys
+  /// `imu0.gyroscope_bias_sigma` [rad/s] and `imu0.accelerometer_bias_sigma` [m/s^2],
+  /// which Kalibr and other readers ignore as unknown keys). Absent: unknown, and the
+  /// filter takes the spread of the device population it is meant for (docs/fusion.md).
+  std::optional<double> gyroscope_bias_sigma;
+  std::optional<double> accelerometer_bias_sigma;
 };
 
 struct GnssCalibration {

@@ -43,8 +43,15 @@ struct InitialSigmas {
   double yaw_mag_rad = 0.09;      ///< ~5 deg
   double yaw_course_rad = 0.17;   ///< ~10 deg
   double yaw_gsf_min_rad = 0.05;  ///< floor on the GSF's yaw sigma (~3 deg)
-  double gyro_bias = 0.005;       ///< [rad/s]
-  double accel_bias = 0.05;       ///< [m/s^2]
+  /// The biases' priors: what the device declares (session.yaml or the configuration's
+  /// `imu0.gyroscope_bias_sigma` / `accelerometer_bias_sigma`, EstimatorConfig::
+  /// from_calibration), else the spread of the device population geoposed is meant for
+  /// (issue 11: raw MEMS parts with per-axis turn-on biases up to 0.02 rad/s and 0.15
+  /// m/s^2; a uniform spread's RMS, 0.02 / sqrt(3) and 0.15 / sqrt(3)). A prior tighter
+  /// than the device makes a 3-4 sigma bias that the filter learns slowly and with the
+  /// wrong sign in the vertical (docs/fusion.md, "The biases' priors").
+  double gyro_bias = 0.0115;  ///< [rad/s]
+  double accel_bias = 0.087;  ///< [m/s^2]
 };
 
 struct InitializerConfig {

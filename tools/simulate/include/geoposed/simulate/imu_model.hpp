@@ -21,7 +21,11 @@ namespace geoposed::simulate {
 
 /// Scenario key `imu0`.
 struct ImuConfig {
-  ImuNoiseModel noise{200.0, 1.7e-4, 2.0e-5, 2.0e-3, 3.0e-4};
+  /// What session.yaml's imu0 carries. The default sensor declares its bias spread
+  /// (gyroscope_bias_sigma, accelerometer_bias_sigma) as a datasheet states it: wider than
+  /// the draws below (2.5x and 1.7x), as a part's specification is against the parts
+  /// made. Device profiles declare none: a raw part says nothing about its biases.
+  ImuNoiseModel noise{200.0, 1.7e-4, 2.0e-5, 2.0e-3, 3.0e-4, 0.005, 0.05};
   double gravity_mps2 = 9.81;
   /// The sensor's white noise is this times the densities in `noise` (which session.yaml
   /// carries): a part noisier than its datasheet (device profiles). Random walks as given.
