@@ -505,7 +505,7 @@ TEST(PipelineConfig, KalibrFileErrorsNameThatFile) {
 
 TEST(PipelineConfig, MergeLetsTheSessionWin) {
   SessionCalibration session, config;
-  session.imu0 = ImuNoiseModel{0, 1e-4, 1e-5, 1e-3, 1e-4};  // no update rate
+  session.imu0 = ImuNoiseModel{0, 1e-4, 1e-5, 1e-3, 1e-4, {}, {}};  // no update rate
   session.mag0 = MagCalibration{};                          // no declination
   session.gnss0 = GnssCalibration{Eigen::Vector3d(0, 0, 1)};
   config.imu0 = ImuNoiseModel{400, 9, 9, 9, 9, 0.001, 0.01};  // the session declares none

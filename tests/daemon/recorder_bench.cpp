@@ -16,7 +16,7 @@ namespace {
 SessionRecorderConfig config() {
   SessionRecorderConfig c;
   c.metadata.origin = Geodetic{47.0707, 15.4395, 353.8};
-  c.metadata.calibration.imu0 = ImuNoiseModel{200, 1.7e-4, 2e-5, 2e-3, 3e-4};
+  c.metadata.calibration.imu0 = ImuNoiseModel{200, 1.7e-4, 2e-5, 2e-3, 3e-4, {}, {}};
   CameraCalibration cam;
   cam.fu = cam.fv = 500, cam.pu = 320, cam.pv = 240, cam.width = 640, cam.height = 480;
   c.metadata.calibration.cam0 = cam;

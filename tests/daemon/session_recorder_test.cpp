@@ -27,7 +27,7 @@ constexpr TimestampNs kMs = 1'000'000;
 SessionRecorderConfig config(bool origin = true) {
   SessionRecorderConfig c;
   if (origin) c.metadata.origin = Geodetic{47.0707, 15.4395, 353.8};
-  c.metadata.calibration.imu0 = ImuNoiseModel{200, 1.7e-4, 2e-5, 2e-3, 3e-4};
+  c.metadata.calibration.imu0 = ImuNoiseModel{200, 1.7e-4, 2e-5, 2e-3, 3e-4, {}, {}};
   c.metadata.calibration.gnss0 = GnssCalibration{};
   c.metadata.calibration.mag0 = MagCalibration{};
   CameraCalibration cam;

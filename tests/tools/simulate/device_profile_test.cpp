@@ -257,7 +257,7 @@ TEST(DeviceProfile, TheDefaultSensorDeclaresItsBiasSpreadAndAScenarioCanChangeIt
   o.camera = false;
   {
     Simulator sim(testing::smoke_with(""), o);
-    const ImuNoiseModel& n = *sim.metadata().calibration.imu0;
+    const ImuNoiseModel n = *sim.metadata().calibration.imu0;  // metadata() is a value
     ASSERT_TRUE(n.gyroscope_bias_sigma && n.accelerometer_bias_sigma);
     EXPECT_GE(*n.gyroscope_bias_sigma, sim.scenario().imu0.initial_gyro_bias_sigma);
     EXPECT_GE(*n.accelerometer_bias_sigma, sim.scenario().imu0.initial_accel_bias_sigma);
@@ -272,7 +272,7 @@ TEST(DeviceProfile, TheDefaultSensorDeclaresItsBiasSpreadAndAScenarioCanChangeIt
     Simulator sim(testing::smoke_with("imu0: {gyroscope_bias_sigma: 0.01, "
                                       "accelerometer_bias_sigma: null}"),
                   o);
-    const ImuNoiseModel& n = *sim.metadata().calibration.imu0;
+    const ImuNoiseModel n = *sim.metadata().calibration.imu0;  // metadata() is a value
     EXPECT_EQ(n.gyroscope_bias_sigma, 0.01);
     EXPECT_FALSE(n.accelerometer_bias_sigma);
   }

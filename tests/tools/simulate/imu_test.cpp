@@ -78,7 +78,7 @@ TEST(ImuModel, AtRestTheAccelerometerReadsGravityInTheBodyFrame) {
 
 TEST(ImuModel, NoiseAndRandomWalkFollowTheKalibrDiscretisation) {
   ImuConfig c;
-  c.noise = {400.0, 2e-3, 1e-3, 4e-2, 2e-2};
+  c.noise = {400.0, 2e-3, 1e-3, 4e-2, 2e-2, {}, {}};
   c.initial_gyro_bias = Eigen::Vector3d(0.01, -0.02, 0.03);
   c.initial_accel_bias = Eigen::Vector3d(0.1, 0.2, -0.3);
   ImuModel imu(c, 42);
