@@ -276,8 +276,9 @@ bool Estimator::moving_zupt_veto(TimestampNs t) const {
 void Estimator::check_yaw_reset() {
   // PX4 EKF2 (resetYawToEKFGSF / isYawFailure): the GSF must be active and confident, the
   // filter's yaw off by more than 25 deg and beyond both sigmas; here also for persist_s
-  // of GSF updates (PX4 waits for 1 s of failing velocity fusion), at most max_resets
-  // times, min_interval_s apart.
+  // of GSF updates (PX4 waits for 1 s of failing velocity fusion), not while accepted
+  // magnetometer headings confirm the filter (heading_confirms_streak: PX4's GNSS fusion
+  // does not fail then), at most max_resets times, min_interval_s apart.
   const YawResetTuning& c = config_.yaw_reset;
   const YawGsf& gsf = initializer_.gsf();
   if (!c.enabled || !gsf.started() || gsf.updates() == gsf_updates_checked_) return;
@@ -289,9 +290,12 @@ void Estimator::check_yaw_reset() {
   const double yaw_g = yaw_of(q_g);
   const double sigma_f = std::sqrt(std::max(yaw_variance(st), 0.0));
   const double diff = std::fabs(yaw_between(q_g, st.x.q_WB));
+  const bool heading_confirms = c.heading_confirms_streak > 0 &&
+                                history_.back().aux.mag_heading_streak >= c.heading_confirms_streak;
   const bool failure = gsf.updates() >= c.min_gsf_updates && sigma_gsf < c.max_gsf_sigma_rad &&
                        diff > c.min_difference_rad &&
-                       diff > c.n_sigma * std::sqrt(sigma_f * sigma_f + sigma_gsf * sigma_gsf);
+                       diff > c.n_sigma * std::sqrt(sigma_f * sigma_f + sigma_gsf * sigma_gsf) &&
+                       !heading_confirms;
   if (!failure) {
     yaw_failure_since_.reset();
     return;
@@ -807,6 +811,7 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     }
     if (norm_off || incl_off) {
       set_outcome(q.out1, Outcome::kPrecheck, counters_.mag_heading, record);
+      aux.mag_heading_streak = 0;
       return;
     }
     MagHeadingNoise noise = config_.mag.noise;
@@ -814,6 +819,7 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
     const auto lin = linearize_mag_heading(st.x, m->z, noise);
     if (!lin) {
       set_outcome(q.out1, Outcome::kNumerics, counters_.mag_heading, record);
+      aux.mag_heading_streak = 0;
       return;
     }
     if (aux.yaw_held) {
@@ -830,18 +836,20 @@ void Estimator::apply(FilterState& st, FilterAux& aux, const ImuSample& imu_now,
                 true, true);
       aux.yaw_held = false;
       set_outcome(q.out1, Outcome::kAccepted, counters_.mag_heading, record);
+      aux.mag_heading_streak = 1;
       return;
     }
     const ErrorCovariance Pi = mag_gain_projection(st.x);
-    set_outcome(
-        q.out1,
-        to_outcome(ekf_update(st.x, st.P, *lin, gate_mag_, config_.mag.yaw_only ? &Pi : nullptr)),
-        counters_.mag_heading, record);
+    const Outcome o = to_outcome(
+        ekf_update(st.x, st.P, *lin, gate_mag_, config_.mag.yaw_only ? &Pi : nullptr));
+    set_outcome(q.out1, o, counters_.mag_heading, record);
+    aux.mag_heading_streak = o == Outcome::kAccepted ? aux.mag_heading_streak + 1 : 0;
     return;
   }
   if (const auto* y = std::get_if<YawReset>(&q.m)) {
     reset_yaw(st, y->q_WB_gsf, y->sigma_rad, config_.yaw_reset, config_.init.sigmas, y->alignment);
     if (y->alignment) aux.yaw_held = false;
+    aux.mag_heading_streak = 0;
     return;
   }
   if (const auto* p = std::get_if<PoseMeasurement>(&q.m)) {

@@ -80,5 +80,26 @@ TEST(FusionTargets, CanyonOutageTuningSeeds) { canyon_outage_targets("1-20"); }
 // fails here, as it should (issue 15: fix the model, not this assertion).
 TEST(FusionTargets, CanyonOutageHeldOutSeeds) { canyon_outage_targets("21-40"); }
 
+// The yaw reset's magnetometer veto (YawResetTuning::heading_confirms_streak), on the one
+// tuning run where it decides (square-walk, `car` profile, seed 17): the GSF, whose own
+// gyro bias about up is off, drifts 25+ deg from a filter that a converged hard-iron
+// calibration's accepted headings hold, and without the veto it reset the filter onto its
+// wrong yaw (yaw RMS 13.5 deg, 1 reset; with it 8.0 deg, none). docs/BENCHMARKS.md,
+// "Issue 11, session 13".
+TEST(FusionTargets, AcceptedHeadingsKeepAWrongGsfFromResettingTheYaw) {
+  testing::TempDir dir;
+  const json j = run_batch(dir, "square-walk", "17", {"--profiles", "car"}, 0);
+  ASSERT_EQ(j["runs"].size(), 1u);
+  const json& run = j["runs"][0];
+  ASSERT_TRUE(run["ok"].get<bool>()) << run["error"];
+  const json summary =
+      json::parse(testing::read_file(dir / "square-walk-car-17/out/summary.json"));
+  const json& c = summary["filter_counters"];
+  EXPECT_GT(c["mag_heading"]["accepted"].get<int>(), 100);
+  EXPECT_EQ(c["yaw_resets"].get<int>(), 0);
+  EXPECT_LT(run["report"]["trajectories"]["filter"]["rotation_deg"]["yaw"]["rmse"].get<double>(),
+            10.0);
+}
+
 }  // namespace
 }  // namespace geoposed

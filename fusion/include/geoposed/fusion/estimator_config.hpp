@@ -126,6 +126,15 @@ struct YawResetTuning {
   /// after a gait transient does not reset (PX4: EKFGSF_reset_delay, 1 s, with failing
   /// velocity fusion).
   double persist_s = 2.0;
+  /// ... and not while the magnetometer confirms the filter's yaw: this many heading
+  /// updates in a row accepted by the gate (at 2 Hz, 2.5 s of agreement; 0: never
+  /// vetoed). PX4 resets only when its GNSS fusion fails, which a converged magnetometer
+  /// prevents; here the GNSS innovations cannot say it (a filter 60 deg off on a steady
+  /// circle has a velocity NIS of about 1 per dof: tilt and biases absorb it), so the
+  /// absolute heading does. A GSF whose own gyro bias is off drifts from a right filter
+  /// (square-walk raw-iio seed 26: the GSF 50 deg off at sigma 13 deg reset a filter
+  /// that 97 accepted headings of a converged calibration held within 5 deg).
+  int heading_confirms_streak = 5;
   double min_interval_s = 5.0;        ///< between resets
   int max_resets = 3;                 ///< per session (PX4: EKFGSF_reset_count_limit)
   int min_gsf_updates = 10;           ///< GNSS velocities the GSF has used

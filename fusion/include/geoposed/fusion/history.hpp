@@ -56,6 +56,11 @@ struct FilterAux {
   bool yaw_held = false;
 
   std::optional<TimestampNs> last_gnss_height_t_ns;  ///< ... the previous 3D one (c_U's time)
+
+  /// Magnetometer heading updates accepted in a row (a gated, disturbed or failed one
+  /// sets it to 0; so does a yaw reset): the yaw reset's "an absolute heading confirms
+  /// the filter" (YawResetTuning::heading_confirms_streak).
+  int mag_heading_streak = 0;
 };
 
 /// The latest outcome of one measurement's update (kept so that re-processing a
