@@ -105,19 +105,10 @@ std::optional<IioScanSetup> setup_iio_scan(const IioDriverConfig& config, bool e
     error = sys.string() + ": no scan_elements: the device has no buffered interface";
     return std::nullopt;
   }
-  // Writes are best effort: under a sandbox (read-only /sys) or without permission the
-  // buffer may have been set up beforehand (udev rule, ExecStartPre); what is read back
-  // decides.
   if (!fs::exists(buffer_dir / "enable")) {
     error = (buffer_dir / "enable").string() + ": missing: the device has no buffer";
     return std::nullopt;
   }
-  write_attr(buffer_dir / "enable", "0");
-  const bool running = read_attr(buffer_dir / "enable") == "1";
-  if (running)
-    spdlog::info("{}: buffer already enabled and not writable: using it as configured",
-                 config.label);
-  // Every scan element: ours on, others off.
   std::vector<std::string> elements;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(scan_dir, ec)) {
@@ -126,8 +117,30 @@ std::optional<IioScanSetup> setup_iio_scan(const IioDriverConfig& config, bool e
       elements.push_back(f.substr(3, f.size() - 6));
   }
   std::sort(elements.begin(), elements.end());
+  const auto wanted = [](const std::string& el) {
+    return std::find(kWanted.begin(), kWanted.end(), el) != kWanted.end();
+  };
+  // A buffer found enabled with every element we read that the device has (set up
+  // beforehand: the udev rule, systemd/60-geoposed-iio.rules) is used as it is, without
+  // a write to sysfs, and left enabled at close.
+  bool prepared = read_attr(buffer_dir / "enable") == "1";
+  for (const std::string& el : elements)
+    if (prepared && wanted(el) && read_attr(scan_dir / ("in_" + el + "_en")) != "1")
+      prepared = false;
+  s.prepared = prepared;
+  // Otherwise writes are best effort: under a sandbox (read-only /sys) or without
+  // permission what is read back decides.
+  if (!prepared) write_attr(buffer_dir / "enable", "0");
+  const bool running = read_attr(buffer_dir / "enable") == "1";
+  if (prepared)
+    spdlog::info("{}: buffer prepared and enabled: using it as it is", config.label);
+  else if (running)
+    spdlog::warn("{}: buffer enabled without some of the elements the driver reads and not "
+                 "writable: using it as it is",
+                 config.label);
+  // Every scan element: ours on, others off.
   for (const std::string& el : elements) {
-    const bool want = std::find(kWanted.begin(), kWanted.end(), el) != kWanted.end();
+    const bool want = wanted(el);
     if (!running) write_attr(scan_dir / ("in_" + el + "_en"), want ? "1" : "0");
     if (read_attr(scan_dir / ("in_" + el + "_en")) != "1") continue;
     IioChannel c;
@@ -208,12 +221,28 @@ std::optional<IioScanSetup> setup_iio_scan(const IioDriverConfig& config, bool e
   if (config.buffer_length > 0 && !running &&
       !write_attr(buffer_dir / "length", std::to_string(config.buffer_length)))
     spdlog::warn("{}: cannot set buffer length", config.label);
+  if (running) {
+    // Set up by someone else: the configured values are not applied; say where they differ.
+    if (config.sampling_frequency_hz > 0 &&
+        std::abs(s.sampling_frequency_hz - config.sampling_frequency_hz) >
+            1e-6 * config.sampling_frequency_hz)
+      spdlog::warn("{}: sampling_frequency is {} Hz, not the configured {} Hz (the buffer was "
+                   "set up before the driver: set the rate there, e.g. the udev rule's "
+                   "GEOPOSED_IIO_SAMPLING_FREQUENCY)",
+                   config.label, s.sampling_frequency_hz, config.sampling_frequency_hz);
+    const auto length = read_number(buffer_dir / "length");
+    if (config.buffer_length > 0 && length && *length != config.buffer_length)
+      spdlog::warn("{}: buffer length is {}, not the configured {} (set up before the "
+                   "driver: e.g. the udev rule's GEOPOSED_IIO_BUFFER_LENGTH)",
+                   config.label, *length, config.buffer_length);
+  }
   if (enable && !running) {
     write_attr(buffer_dir / "enable", "1");
     if (read_attr(buffer_dir / "enable") != "1") {
       error = (buffer_dir / "enable").string() +
-              ": cannot enable the buffer (not writable: permissions, or a read-only /sys; "
-              "see docs/drivers.md)";
+              ": cannot enable the buffer (not writable: permissions, or a read-only /sys "
+              "under geoposed.service, where the udev rule 60-geoposed-iio.rules must set "
+              "it up; see docs/service.md, \"IIO under the unit\")";
       return std::nullopt;
     }
   }
@@ -381,7 +410,7 @@ void IioImuDriver::loop() {
       if (fd < 0) error = config_.paths.dev.string() + ": " + std::strerror(errno);
     }
     if (fd < 0) {
-      if (setup) write_attr(enable, "0");
+      if (setup && !setup->prepared) write_attr(enable, "0");
       {
         std::lock_guard<std::mutex> lock(stats_mutex_);
         ++stats_.open_failures;
@@ -402,6 +431,7 @@ void IioImuDriver::loop() {
          << (setup->has_timestamp ? ", timestamp" : ", no timestamp") << ", "
          << setup->sampling_frequency_hz << " Hz";
     set_state(LinkState::kOpen, what.str());
+    const bool prepared = setup->prepared;  // left enabled at close, as it was found
     Decoder decoder(std::move(*setup), callbacks_, stats_);
     std::string lost;
     while (!stopping_ && lost.empty()) {
@@ -431,7 +461,7 @@ void IioImuDriver::loop() {
       if (p.revents & (POLLHUP | POLLERR | POLLNVAL)) lost = "hang-up";
     }
     ::close(fd);
-    write_attr(enable, "0");
+    if (!prepared) write_attr(enable, "0");
     if (!lost.empty()) {
       {
         std::lock_guard<std::mutex> lock(stats_mutex_);

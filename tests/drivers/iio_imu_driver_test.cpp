@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -99,6 +100,71 @@ TEST_F(IioDriver, SetupConfiguresTheBufferFromSysfs) {
   EXPECT_EQ(read_attr_file(se / "in_temp_en"), "0");
   EXPECT_EQ(read_attr_file(sysfs() / "current_timestamp_clock"), "monotonic");
   EXPECT_EQ(read_attr_file(sysfs() / "buffer/length"), "256");
+  EXPECT_EQ(read_attr_file(sysfs() / "buffer/enable"), "1");
+}
+
+// The buffer as systemd/60-geoposed-iio.rules leaves it (under geoposed.service /sys is
+// read-only): enabled, with every element the driver reads on. The fixture's temp
+// element stays on too (the rule does not know it): decoded past.
+void prepare_like_the_udev_rule(const fs::path& sysfs) {
+  for (const char* el : {"accel_x", "accel_y", "accel_z", "anglvel_x", "anglvel_y", "anglvel_z",
+                         "timestamp"})
+    write_attr_file(sysfs / "scan_elements" / (std::string("in_") + el + "_en"), "1");
+  write_attr_file(sysfs / "current_timestamp_clock", "monotonic");
+  write_attr_file(sysfs / "buffer/enable", "1");
+}
+
+/// Every file below `dir` with its modification time and content.
+std::map<std::string, std::pair<fs::file_time_type, std::string>> snapshot(const fs::path& dir) {
+  std::map<std::string, std::pair<fs::file_time_type, std::string>> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      files[e.path().string()] = {fs::last_write_time(e.path()), read_attr_file(e.path())};
+  return files;
+}
+
+/// Sets every file's modification time a day back, so that any write shows.
+void age_files(const fs::path& dir) {
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      fs::last_write_time(e.path(), fs::file_time_type::clock::now() - std::chrono::hours(24));
+}
+
+TEST_F(IioDriver, APreparedBufferIsUsedAsItIsWithoutAWriteToSysfs) {
+  prepare_like_the_udev_rule(sysfs());
+  config_.sampling_frequency_hz = 400;  // differs from the device's 200: not applied, warned
+  config_.buffer_length = 512;
+  age_files(sysfs());
+  const auto before = snapshot(sysfs());
+  const IioScanSetup s = setup();
+  EXPECT_TRUE(s.prepared);
+  EXPECT_TRUE(s.has_imu);
+  EXPECT_TRUE(s.has_timestamp);
+  EXPECT_TRUE(s.timestamp_clock_monotonic);
+  EXPECT_EQ(s.sampling_frequency_hz, 200);  // as found
+  ASSERT_EQ(s.channels.size(), 8u);         // temp, left on, is in the layout
+  EXPECT_EQ(s.channels[7].name, "temp");
+  EXPECT_EQ(s.scan_bytes, 32u);
+  const auto after = snapshot(sysfs());
+  ASSERT_EQ(after.size(), before.size());
+  for (const auto& [file, was] : before) {
+    SCOPED_TRACE(file);
+    EXPECT_EQ(after.at(file).second, was.second);
+    EXPECT_EQ(after.at(file).first, was.first) << "written";
+  }
+}
+
+TEST_F(IioDriver, ABufferEnabledWithoutAnElementItReadsIsSetUpAgain) {
+  prepare_like_the_udev_rule(sysfs());
+  write_attr_file(sysfs() / "scan_elements/in_timestamp_en", "0");
+  config_.sampling_frequency_hz = 400;
+  const IioScanSetup s = setup();  // the fake tree is writable: reconfigured
+  EXPECT_FALSE(s.prepared);
+  EXPECT_TRUE(s.has_timestamp);
+  ASSERT_EQ(s.channels.size(), 7u);
+  EXPECT_EQ(s.sampling_frequency_hz, 400);
+  EXPECT_EQ(read_attr_file(sysfs() / "scan_elements/in_timestamp_en"), "1");
+  EXPECT_EQ(read_attr_file(sysfs() / "scan_elements/in_temp_en"), "0");
   EXPECT_EQ(read_attr_file(sysfs() / "buffer/enable"), "1");
 }
 
@@ -325,6 +391,45 @@ TEST_F(IioDriver, ThreadReadsTheDeviceSurvivesItsLossAndReopens) {
   driver.stop();
   EXPECT_EQ(driver.link_state(), IioImuDriver::LinkState::kClosed);
   EXPECT_EQ(got.imu_count(), 30u);
+}
+
+// The driver's thread on a prepared buffer: read, the device lost and reopened, stopped:
+// the buffer is still enabled and was never written; one it set up itself it disables.
+TEST_F(IioDriver, APreparedBufferIsLeftEnabledAtStop) {
+  prepare_like_the_udev_rule(sysfs());
+  age_files(sysfs());
+  const auto before = snapshot(sysfs());
+  {
+    Collected got;
+    IioImuDriver driver(config_, got.callbacks());
+    driver.start();
+    const int fd = ::open(dev().c_str(), O_WRONLY);  // waits for the driver to open it
+    ASSERT_GE(fd, 0);
+    const double a[3] = {0, 0, 9.81}, w[3] = {0.01, 0, 0};
+    for (int k = 0; k < 10; ++k) {
+      auto r = imu_record(a, w, monotonic_now_ns());
+      r.resize(32, 0);  // temp (s16 at byte 24) and the padding
+      ASSERT_TRUE(write_all(fd, r.data(), r.size()));
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ::close(fd);
+    ASSERT_TRUE(wait_until([&] { return got.imu_count() == 10; })) << got.imu_count();
+    ASSERT_TRUE(wait_until([&] { return driver.stats().opens >= 2; }));  // reopened
+    driver.stop();
+  }
+  EXPECT_EQ(read_attr_file(sysfs() / "buffer/enable"), "1");
+  EXPECT_EQ(snapshot(sysfs()), before);
+
+  write_attr_file(sysfs() / "scan_elements/in_timestamp_en", "0");  // not prepared now
+  {
+    Collected got;
+    IioImuDriver driver(config_, got.callbacks());
+    driver.start();
+    ASSERT_TRUE(wait_until([&] { return driver.stats().opens >= 1; }));
+    EXPECT_EQ(read_attr_file(sysfs() / "buffer/enable"), "1");
+    driver.stop();
+  }
+  EXPECT_EQ(read_attr_file(sysfs() / "buffer/enable"), "0");
 }
 
 }  // namespace

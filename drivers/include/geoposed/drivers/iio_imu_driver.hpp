@@ -1,7 +1,10 @@
 #pragma once
 // IioImuDriver: an IMU (and/or magnetometer) through the Linux IIO buffered interface.
 //
-// Setup, from the device's sysfs directory (/sys/bus/iio/devices/iio:deviceN):
+// Setup, from the device's sysfs directory (/sys/bus/iio/devices/iio:deviceN): a buffer
+// found enabled with every element below that the device has (prepared beforehand: the
+// udev rule systemd/60-geoposed-iio.rules) is used as it is, nothing written to sysfs,
+// and left enabled at close. Otherwise:
 //   buffer/enable <- 0 (scan elements can only change while the buffer is off);
 //   scan_elements/ (or buffer0/ on kernels >= 5.11 without it): in_accel_{x,y,z},
 //   in_anglvel_{x,y,z}, in_magn_{x,y,z} and in_timestamp are enabled (`_en` <- 1), any
@@ -79,6 +82,9 @@ struct IioScanSetup {
   bool has_mag = false;  ///< magn x,y,z
   bool has_timestamp = false;
   bool timestamp_clock_monotonic = false;  ///< current_timestamp_clock set (or read) as monotonic
+  /// The buffer was found enabled with every element the driver reads (set up before the
+  /// driver: the udev rule): used as it is, nothing written, left enabled at close.
+  bool prepared = false;
   double sampling_frequency_hz = 0;        ///< as read back, 0 when unknown
 };
 
@@ -110,7 +116,7 @@ class IioImuDriver {
   IioImuDriver& operator=(const IioImuDriver&) = delete;
 
   void start();
-  void stop();  ///< joins the thread; the buffer is disabled again
+  void stop();  ///< joins the thread; the buffer is disabled again unless it was found prepared
 
   enum class LinkState { kClosed, kOpen, kLost, kCannotOpen };
   LinkState link_state() const { return state_.load(); }
