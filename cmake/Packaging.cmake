@@ -3,7 +3,8 @@
 # configured with that prefix (scripts/build does; the `package.*` tests check the result
 # with dpkg-deb and lintian). What it holds:
 #   /usr/bin/geoposed, /usr/bin/geoposectl         stripped (CPACK_STRIP_FILES)
-#   /usr/lib/systemd/system/geoposed.{service,socket}, /usr/lib/sysusers.d/geoposed.conf
+#   /usr/lib/systemd/system/geoposed.{service,socket}, /usr/lib/sysusers.d/geoposed.conf,
+#   /usr/lib/udev/rules.d/60-geoposed-iio.rules
 #   /etc/geoposed/geoposed.yaml                    a conffile
 #   /usr/share/man/man1/geoposed*.1.gz             generated from --help by help2man
 #   /usr/share/doc/geoposed/                       copyright (machine-readable),

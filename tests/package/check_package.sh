@@ -48,6 +48,8 @@ contents)
   for s in postinst prerm postrm; do sh -n "$ctrl/$s" || fail "$s: syntax"; done
   grep -q "deb-systemd-helper enable" "$ctrl/postinst" || fail "postinst does not enable the units"
   grep -q "systemd-sysusers.* geoposed.conf" "$ctrl/postinst" || fail "postinst: no sysusers"
+  grep -q "udevadm trigger --action=change --subsystem-match=iio" "$ctrl/postinst" ||
+    fail "postinst does not apply the udev rule to the IIO devices"
   grep -q "daemon-reload" "$ctrl/postinst" || fail "postinst: no daemon-reload"
   grep -q "deb-systemd-invoke stop geoposed.service geoposed.socket" "$ctrl/prerm" ||
     fail "prerm does not stop the units"
@@ -56,7 +58,7 @@ contents)
   files=$(dpkg-deb -c "$deb" | awk '{print $6}')
   for f in ./usr/bin/geoposed ./usr/bin/geoposectl ./etc/geoposed/geoposed.yaml \
            ./usr/lib/systemd/system/geoposed.service ./usr/lib/systemd/system/geoposed.socket \
-           ./usr/lib/sysusers.d/geoposed.conf \
+           ./usr/lib/sysusers.d/geoposed.conf ./usr/lib/udev/rules.d/60-geoposed-iio.rules \
            ./usr/share/doc/geoposed/copyright ./usr/share/doc/geoposed/changelog.Debian.gz \
            ./usr/share/doc/geoposed/service.md \
            ./usr/share/man/man1/geoposed.1.gz ./usr/share/man/man1/geoposectl.1.gz \

@@ -25,9 +25,14 @@ geoposed_test(service_tests SOURCES publisher_test.cpp publisher_clients_test.cp
 target_compile_definitions(service_tests PRIVATE
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 
-geoposed_test(systemd_unit_tests SOURCES systemd_units_test.cpp)
+geoposed_test(systemd_unit_tests SOURCES systemd_units_test.cpp udev_rule_test.cpp
+  LIBS geoposed::drivers)
+target_include_directories(systemd_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../drivers)
 target_compile_definitions(systemd_unit_tests PRIVATE
   GEOPOSED_SYSTEMD_DIR="${PROJECT_BINARY_DIR}/systemd"  # the units as configured for the prefix
+  GEOPOSED_UDEV_RULE="${PROJECT_SOURCE_DIR}/systemd/60-geoposed-iio.rules"
+  GEOPOSED_SYSUSERS="${PROJECT_SOURCE_DIR}/systemd/geoposed.sysusers"
+  GEOPOSED_UDEV_RUN_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/udev_rule_run.sh"
   GEOPOSED_INSTALLED_BINARY="${CMAKE_INSTALL_FULL_BINDIR}/geoposed"
   GEOPOSED_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/geoposed.yaml")
 
