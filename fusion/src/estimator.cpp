@@ -401,6 +401,28 @@ void Estimator::add_gnss(const GnssMeasurement& m) {
       gnss_moving_t_ = m.t_ns;
     if (std::isfinite(speed) && (!last_gnss_velocity_t_ || m.t_ns > *last_gnss_velocity_t_))
       last_gnss_velocity_t_ = m.t_ns;
+  } else if (m.position.p_WA.head<2>().allFinite()) {
+    // No velocity from the receiver: its displacement over a few seconds (ZuptTuning).
+    const ZuptTuning& z = config_.zupt;
+    if (!recent_fixes_.empty() && m.t_ns <= std::get<0>(recent_fixes_.back())) recent_fixes_.clear();
+    while (!recent_fixes_.empty() &&
+           to_seconds(m.t_ns - std::get<0>(recent_fixes_.front())) > z.displacement_max_s)
+      recent_fixes_.pop_front();
+    if (!recent_fixes_.empty()) {
+      const auto& [t0, p0, c0] = recent_fixes_.front();
+      const double dt = to_seconds(m.t_ns - t0);
+      const Eigen::Vector2d d = m.position.p_WA.head<2>() - p0;
+      if (dt >= z.displacement_min_s && d.norm() > 1e-9) {
+        const Eigen::Vector2d u = d.normalized();
+        const Eigen::Matrix2d C = c0 + m.position.cov_W.topLeftCorner<2, 2>();
+        const double speed = d.norm() / dt, sigma = std::sqrt(std::max(u.dot(C * u), 0.0)) / dt;
+        if (std::isfinite(speed) && speed > z.moving_speed_mps + 3.0 * sigma &&
+            (!gnss_moving_t_ || m.t_ns > *gnss_moving_t_))
+          gnss_moving_t_ = m.t_ns;
+      }
+    }
+    recent_fixes_.emplace_back(m.t_ns, m.position.p_WA.head<2>(),
+                               m.position.cov_W.topLeftCorner<2, 2>());
   }
   if (!running()) {
     ++counters_.measurements_before_init;

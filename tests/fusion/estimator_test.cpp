@@ -274,3 +274,74 @@ TEST(Estimator, WithoutMagnetometerYawComesFromTheGsfWhateverTheMounting) {
 
 }  // namespace
 }  // namespace geoposed::fusion
+
+namespace geoposed::fusion {
+namespace {
+
+struct SmoothDrive {
+  std::uint64_t zupts = 0;
+  double final_speed_error = 0.0;  ///< |v_est| - |v_true| at the end [m/s]
+};
+
+// A car cruising on a smooth road looks at rest to the IMU (|f| = g, no rotation, no
+// vibration). With a receiver that sends no velocity (GGA only) and a filter whose
+// velocity is wrong (here: started at rest while the car does 8 m/s), ZUPTs must not
+// lock that velocity in: the displacement between fixes says the car moves.
+SmoothDrive smooth_drive(double displacement_min_s) {
+  testing::Trajectory traj;  // a circle of 2 km at 8 m/s: 0.03 m/s^2, 0.004 rad/s
+  traj.radius_m = 2000.0;
+  traj.omega = 0.004;
+  traj.z_amp_m = 0.0;
+  traj.roll_amp = traj.pitch_amp = 0.0;
+  testing::SensorSetup s;
+  s.gnss_rate_hz = 1.0;
+  const auto full = testing::make_scenario(traj, s, 63.0, 41);
+  EstimatorConfig cfg = testing::config_for(s);
+  cfg.zupt.displacement_min_s = displacement_min_s;
+  cfg.zupt.displacement_max_s = std::max(cfg.zupt.displacement_max_s, displacement_min_s);
+  Estimator est(cfg);
+  // The receiver's first 3 s of fixes (GGA only: no velocity) come before the filter
+  // starts, as they do for a service started in a moving car; then the filter starts
+  // with a velocity that is wrong (at rest) and honest about it (3 m/s).
+  const TimestampNs t_start = full.truth.front().t_ns + 3'000'000'000;
+  testing::Scenario sc;
+  for (std::size_t k = 0; k < full.imu.size(); ++k)
+    if (full.imu[k].t_ns >= t_start) {
+      sc.imu.push_back(full.imu[k]);
+      sc.truth.push_back(full.truth[k]);
+    }
+  for (const GnssMeasurement& f : full.gnss) {
+    const GnssMeasurement g{f.t_ns, f.position, std::nullopt, f.magnetic_variation_rad, f.quality};
+    if (g.t_ns < t_start)
+      est.add_gnss(g);
+    else
+      sc.gnss.push_back(g);
+  }
+  FilterState st0;
+  st0.x = sc.truth.front();
+  st0.x.v_WB.setZero();
+  st0.P = testing::initial_covariance(st0.x.q_WB);
+  st0.P.block<3, 3>(ErrorIndex::kV, ErrorIndex::kV) = Eigen::Matrix3d::Identity() * 9.0;
+  est.initialise(st0, sc.imu.front());
+  testing::feed(
+      est, sc, [](std::size_t) { return DurationNs{50'000'000}; }, [](std::size_t) {},
+      /*use_mag=*/false);
+  SmoothDrive r;
+  r.zupts = est.counters().zupt.accepted;
+  r.final_speed_error = est.state().x.v_WB.norm() - sc.truth.back().v_WB.norm();
+  return r;
+}
+
+TEST(Estimator, ACarCruisingWithoutGnssVelocityGetsNoZuptFromTheDisplacement) {
+  const SmoothDrive vetoed = smooth_drive(ZuptTuning{}.displacement_min_s);
+  EXPECT_EQ(vetoed.zupts, 0u);
+  EXPECT_LT(std::fabs(vetoed.final_speed_error), 0.5);
+  // Without the displacement (min baseline beyond the run) the filter's own speed
+  // decides: it starts at rest, the ZUPTs keep it there, the fixes cannot pull it out.
+  const SmoothDrive open = smooth_drive(1e6);
+  EXPECT_GT(open.zupts, 100u);
+  EXPECT_GT(std::fabs(open.final_speed_error), 4.0);
+}
+
+}  // namespace
+}  // namespace geoposed::fusion

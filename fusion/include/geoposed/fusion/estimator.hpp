@@ -11,7 +11,9 @@
 // before it and re-propagates to the latest IMU sample.
 
 #include <cstdint>
+#include <deque>
 #include <optional>
+#include <tuple>
 #include <variant>
 #include <vector>
 
@@ -219,6 +221,9 @@ class Estimator {
   /// ZuptTuning::moving_speed_mps + 3 sigma): no ZUPT near it (moving_zupt_veto()).
   std::optional<TimestampNs> gnss_moving_t_;
   std::optional<TimestampNs> last_gnss_velocity_t_;  ///< of the newest GNSS velocity
+  /// The newest fixes without a velocity (time, horizontal antenna position and its
+  /// covariance), for ZuptTuning::displacement_min_s.
+  std::deque<std::tuple<TimestampNs, Eigen::Vector2d, Eigen::Matrix2d>> recent_fixes_;
   bool moving_zupt_veto(TimestampNs t) const;
   std::optional<TimestampNs> last_mag_t_;
   std::optional<double> gnss_declination_rad_;

@@ -107,6 +107,15 @@ struct ZuptTuning {
   double moving_speed_mps = 0.5;
   double moving_window_s = 1.5;
   double moving_speed_filter_mps = 1.0;
+  /// A receiver that sends no velocity (GGA only): the displacement between its fixes
+  /// over at least displacement_min_s (up to displacement_max_s) says "moving" when its
+  /// speed is above moving_speed_mps + 3 sigma (sigma from the two fixes' covariances:
+  /// conservative, their correlated errors cancel in the difference). Without it the
+  /// filter's own speed decides, and a filter whose velocity has gone wrong zeroes it for
+  /// good (street-drive car, GGA only, held-out seed 22: 2 m/s against a true 8 m/s after
+  /// the turn, ZUPTs from then on at 8 m/s, velocity NEES 10^6).
+  double displacement_min_s = 1.5;
+  double displacement_max_s = 5.0;
 };
 
 /// Reset of the running filter's yaw from the yaw GSF (PX4 EKF2's resetYawToEKFGSF, its
