@@ -10,12 +10,14 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace geoposed::testing {
@@ -37,6 +39,26 @@ inline std::string read_attr_file(const std::filesystem::path& p) {
   std::string s;
   std::getline(in, s);
   return s;
+}
+
+/// Every file below `dir` with its modification time and (first line of) content: two
+/// snapshots differ when anything was written (with age_files before the first).
+inline std::map<std::string, std::pair<std::filesystem::file_time_type, std::string>> snapshot(
+    const std::filesystem::path& dir) {
+  std::map<std::string, std::pair<std::filesystem::file_time_type, std::string>> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      files[e.path().string()] = {std::filesystem::last_write_time(e.path()),
+                                  read_attr_file(e.path())};
+  return files;
+}
+
+/// Sets every file's modification time below `dir` a day back, so that any write shows.
+inline void age_files(const std::filesystem::path& dir) {
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      std::filesystem::last_write_time(
+          e.path(), std::filesystem::file_time_type::clock::now() - std::chrono::hours(24));
 }
 
 /// Lays out `sysfs` (the iio:deviceN directory) and makes `dev` a FIFO.

@@ -114,21 +114,6 @@ void prepare_like_the_udev_rule(const fs::path& sysfs) {
   write_attr_file(sysfs / "buffer/enable", "1");
 }
 
-/// Every file below `dir` with its modification time and content.
-std::map<std::string, std::pair<fs::file_time_type, std::string>> snapshot(const fs::path& dir) {
-  std::map<std::string, std::pair<fs::file_time_type, std::string>> files;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file())
-      files[e.path().string()] = {fs::last_write_time(e.path()), read_attr_file(e.path())};
-  return files;
-}
-
-/// Sets every file's modification time a day back, so that any write shows.
-void age_files(const fs::path& dir) {
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file())
-      fs::last_write_time(e.path(), fs::file_time_type::clock::now() - std::chrono::hours(24));
-}
 
 TEST_F(IioDriver, APreparedBufferIsUsedAsItIsWithoutAWriteToSysfs) {
   prepare_like_the_udev_rule(sysfs());

@@ -29,7 +29,9 @@ namespace geoposed {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::age_files;
 using testing::read_attr_file;
+using testing::snapshot;
 using testing::write_attr_file;
 
 const std::string kRule = GEOPOSED_UDEV_RULE;
@@ -163,14 +165,6 @@ std::vector<std::pair<std::string, std::string>> writes(const std::string& out) 
   return w;
 }
 
-std::map<std::string, std::pair<fs::file_time_type, std::string>> snapshot(const fs::path& dir) {
-  std::map<std::string, std::pair<fs::file_time_type, std::string>> files;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file())
-      files[e.path().string()] = {fs::last_write_time(e.path()), read_attr_file(e.path())};
-  return files;
-}
-
 TEST_F(UdevRule, PreparesAListedImuAsTheDriverExpectsItAndTheDriverUsesItAsItIs) {
   auto channels = testing::imu_channels();
   channels.push_back({"temp", 7, "le:s16/16>>0", false});
@@ -202,9 +196,7 @@ TEST_F(UdevRule, PreparesAListedImuAsTheDriverExpectsItAndTheDriverUsesItAsItIs)
   }
 
   // The driver finds the buffer prepared: uses it, writes nothing.
-  for (const auto& e : fs::recursive_directory_iterator(sysfs()))
-    if (e.is_regular_file())
-      fs::last_write_time(e.path(), fs::file_time_type::clock::now() - std::chrono::hours(24));
+  age_files(sysfs());
   const auto before = snapshot(sysfs());
   drivers::IioDriverConfig config;
   config.paths = {sysfs(), dir_ / "dev/iio:device0"};
