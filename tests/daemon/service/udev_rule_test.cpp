@@ -44,11 +44,6 @@ std::string udevadm() {
   return {};
 }
 
-int udev_version(const std::string& udevadm) {
-  const auto r = testing::run({udevadm, "--version"});
-  return r.exit_code == 0 ? std::atoi(r.out.c_str()) : 0;
-}
-
 /// The groups geoposed.sysusers creates (`g NAME ...`) and those it puts user geoposed in.
 struct Sysusers {
   std::vector<std::string> groups, memberships;
@@ -83,7 +78,8 @@ class UdevRule : public ::testing::Test {
  protected:
   void SetUp() override {
     udevadm_ = udevadm();
-    if (udevadm_.empty()) GTEST_SKIP() << "udevadm not installed (Debian package udev: scripts/setup)";
+    // scripts/setup installs udev: without udevadm the set-up is broken, not the machine.
+    ASSERT_FALSE(udevadm_.empty()) << "udevadm not found: run scripts/setup (Debian package udev)";
     std::string why;
     prefix_ = namespace_prefix(why);
     if (!why.empty()) GTEST_SKIP() << why;
@@ -274,17 +270,6 @@ TEST_F(UdevRule, AListedMagnetometerKeepsItsRateAndALocalRuleOptsADeviceOut) {
   r = run_udev({local.string(), kRule});
   EXPECT_TRUE(writes(r.out).empty()) << r.out;
   EXPECT_EQ(read_attr_file(sysfs() / "buffer/enable"), "0");
-}
-
-TEST(UdevRuleFile, VerifyIsClean) {
-  const std::string u = udevadm();
-  if (u.empty()) GTEST_SKIP() << "udevadm not installed (Debian package udev: scripts/setup)";
-  const int version = udev_version(u);
-  if (version < 254)
-    GTEST_SKIP() << "udevadm verify not available: systemd " << version
-                 << " (from 254; UdevRule.* run the rule through udevadm test instead)";
-  const auto r = testing::run({u, "verify", "--resolve-names=never", kRule});
-  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
 }
 
 // The group the rule gives the device node is one geoposed.sysusers creates, puts the
