@@ -127,14 +127,14 @@ ImuNoiseModel read_imu(const YamlDoc& f, const YAML::Node& imu, const std::strin
   m.accelerometer_noise_density = req("accelerometer_noise_density");
   m.accelerometer_random_walk = req("accelerometer_random_walk");
   m.update_rate_hz = optional_number(f, imu, euroc ? "rate_hz" : "update_rate", w, 0.0);
-  // The device's declared bias spread (core/calibration.hpp): a sigma, so > 0, and below
-  // what no working IMU has (1 rad/s, 10 m/s^2).
+  // The device's declared bias spread (core/calibration.hpp).
   if (imu["gyroscope_bias_sigma"])
-    m.gyroscope_bias_sigma =
-        f.number(imu["gyroscope_bias_sigma"], w + ".gyroscope_bias_sigma", 1e-7, 1.0);
+    m.gyroscope_bias_sigma = f.number(imu["gyroscope_bias_sigma"], w + ".gyroscope_bias_sigma",
+                                      ImuNoiseModel::kGyroBiasSigmaMin, ImuNoiseModel::kGyroBiasSigmaMax);
   if (imu["accelerometer_bias_sigma"])
     m.accelerometer_bias_sigma =
-        f.number(imu["accelerometer_bias_sigma"], w + ".accelerometer_bias_sigma", 1e-6, 10.0);
+        f.number(imu["accelerometer_bias_sigma"], w + ".accelerometer_bias_sigma",
+                 ImuNoiseModel::kAccelBiasSigmaMin, ImuNoiseModel::kAccelBiasSigmaMax);
   if (!euroc)
     f.check_keys(imu, w,
                  {"update_rate", "gyroscope_noise_density", "gyroscope_random_walk",

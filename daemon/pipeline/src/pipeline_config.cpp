@@ -111,9 +111,12 @@ ImuNoiseModel read_imu(const YamlDoc& d, const YAML::Node& imu, const std::strin
           "accelerometer_bias_sigma", "rostopic", "T_i_b", "model", "time_offset"},
          [&](const std::string& key, const YAML::Node& v) {
            const std::string k = w + "." + key;
-           if (key == "gyroscope_bias_sigma") m.gyroscope_bias_sigma = d.number(v, k, 1e-7, 1.0);
+           if (key == "gyroscope_bias_sigma")
+             m.gyroscope_bias_sigma = d.number(v, k, ImuNoiseModel::kGyroBiasSigmaMin,
+                                               ImuNoiseModel::kGyroBiasSigmaMax);
            if (key == "accelerometer_bias_sigma")
-             m.accelerometer_bias_sigma = d.number(v, k, 1e-6, 10.0);
+             m.accelerometer_bias_sigma = d.number(v, k, ImuNoiseModel::kAccelBiasSigmaMin,
+                                                   ImuNoiseModel::kAccelBiasSigmaMax);
            if (key == "update_rate") m.update_rate_hz = d.positive(v, k);
            if (key == "gyroscope_noise_density") m.gyroscope_noise_density = d.positive(v, k);
            if (key == "gyroscope_random_walk") m.gyroscope_random_walk = d.positive(v, k);

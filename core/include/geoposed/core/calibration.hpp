@@ -53,6 +53,11 @@ struct ImuNoiseModel {
   /// filter takes the spread of the device population it is meant for (docs/fusion.md).
   std::optional<double> gyroscope_bias_sigma;
   std::optional<double> accelerometer_bias_sigma;
+
+  /// What a declared bias sigma may be, in every reader: > 0, and below what no working
+  /// IMU has (1 rad/s, 10 m/s^2).
+  static constexpr double kGyroBiasSigmaMin = 1e-7, kGyroBiasSigmaMax = 1.0;
+  static constexpr double kAccelBiasSigmaMin = 1e-6, kAccelBiasSigmaMax = 10.0;
 };
 
 struct GnssCalibration {
