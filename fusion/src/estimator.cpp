@@ -388,41 +388,36 @@ void Estimator::add_gnss(const GnssFix& fix) {
 void Estimator::add_gnss(const GnssMeasurement& m) {
   if (m.magnetic_variation_rad) gnss_declination_rad_ = m.magnetic_variation_rad;
   initializer_.add_gnss(m);  // before and after initialisation: the yaw GSF
-  if (m.velocity) {
-    const Eigen::Vector2d v = m.velocity->v_WA.head<2>();
+  // A horizontal velocity that says the body moves (its speed beyond moving_speed_mps + 3
+  // sigma along the direction of travel): no ZUPT near this fix (moving_zupt_veto()).
+  const auto note_if_moving = [&](const Eigen::Vector2d& v, const Eigen::Matrix2d& cov) {
     const double speed = v.norm();
-    // (its sigma along the direction of travel)
-    const double sigma =
-        speed > 1e-9
-            ? std::sqrt(std::max(v.dot(m.velocity->cov_W.topLeftCorner<2, 2>() * v), 0.0)) / speed
-            : 0.0;
+    const double sigma = speed > 1e-9 ? std::sqrt(std::max(v.dot(cov * v), 0.0)) / speed : 0.0;
     if (std::isfinite(speed) && speed > config_.zupt.moving_speed_mps + 3.0 * sigma &&
         (!gnss_moving_t_ || m.t_ns > *gnss_moving_t_))
       gnss_moving_t_ = m.t_ns;
-    if (std::isfinite(speed) && (!last_gnss_velocity_t_ || m.t_ns > *last_gnss_velocity_t_))
+    return std::isfinite(speed);
+  };
+  if (m.velocity) {
+    if (note_if_moving(m.velocity->v_WA.head<2>(), m.velocity->cov_W.topLeftCorner<2, 2>()) &&
+        (!last_gnss_velocity_t_ || m.t_ns > *last_gnss_velocity_t_))
       last_gnss_velocity_t_ = m.t_ns;
   } else if (m.position.p_WA.head<2>().allFinite()) {
-    // No velocity from the receiver: its displacement over a few seconds (ZuptTuning).
+    // No velocity from the receiver: the displacement since the oldest fix within
+    // displacement_max_s, at least displacement_min_s back (ZuptTuning).
     const ZuptTuning& z = config_.zupt;
-    if (!recent_fixes_.empty() && m.t_ns <= std::get<0>(recent_fixes_.back())) recent_fixes_.clear();
+    if (!recent_fixes_.empty() && m.t_ns <= recent_fixes_.back().t_ns) recent_fixes_.clear();
     while (!recent_fixes_.empty() &&
-           to_seconds(m.t_ns - std::get<0>(recent_fixes_.front())) > z.displacement_max_s)
+           to_seconds(m.t_ns - recent_fixes_.front().t_ns) > z.displacement_max_s)
       recent_fixes_.pop_front();
     if (!recent_fixes_.empty()) {
-      const auto& [t0, p0, c0] = recent_fixes_.front();
-      const double dt = to_seconds(m.t_ns - t0);
-      const Eigen::Vector2d d = m.position.p_WA.head<2>() - p0;
-      if (dt >= z.displacement_min_s && d.norm() > 1e-9) {
-        const Eigen::Vector2d u = d.normalized();
-        const Eigen::Matrix2d C = c0 + m.position.cov_W.topLeftCorner<2, 2>();
-        const double speed = d.norm() / dt, sigma = std::sqrt(std::max(u.dot(C * u), 0.0)) / dt;
-        if (std::isfinite(speed) && speed > z.moving_speed_mps + 3.0 * sigma &&
-            (!gnss_moving_t_ || m.t_ns > *gnss_moving_t_))
-          gnss_moving_t_ = m.t_ns;
-      }
+      const GnssMeasurement& f = recent_fixes_.front();
+      const double dt = to_seconds(m.t_ns - f.t_ns);
+      if (dt >= z.displacement_min_s)
+        note_if_moving((m.position.p_WA - f.position.p_WA).head<2>() / dt,
+                       (m.position.cov_W + f.position.cov_W).topLeftCorner<2, 2>() / (dt * dt));
     }
-    recent_fixes_.emplace_back(m.t_ns, m.position.p_WA.head<2>(),
-                               m.position.cov_W.topLeftCorner<2, 2>());
+    recent_fixes_.push_back(m);
   }
   if (!running()) {
     ++counters_.measurements_before_init;

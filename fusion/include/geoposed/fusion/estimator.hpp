@@ -13,7 +13,6 @@
 #include <cstdint>
 #include <deque>
 #include <optional>
-#include <tuple>
 #include <variant>
 #include <vector>
 
@@ -217,13 +216,13 @@ class Estimator {
   std::optional<ImuSample> last_imu_;
   int consecutive_gaps_ = 0;
   std::optional<TimestampNs> last_zupt_t_;
-  /// The newest GNSS velocity that says the body moves (its horizontal speed beyond
-  /// ZuptTuning::moving_speed_mps + 3 sigma): no ZUPT near it (moving_zupt_veto()).
+  /// The newest fix whose GNSS velocity (or, without one, displacement) says the body
+  /// moves (horizontal speed beyond ZuptTuning::moving_speed_mps + 3 sigma): no ZUPT near
+  /// it (moving_zupt_veto()).
   std::optional<TimestampNs> gnss_moving_t_;
   std::optional<TimestampNs> last_gnss_velocity_t_;  ///< of the newest GNSS velocity
-  /// The newest fixes without a velocity (time, horizontal antenna position and its
-  /// covariance), for ZuptTuning::displacement_min_s.
-  std::deque<std::tuple<TimestampNs, Eigen::Vector2d, Eigen::Matrix2d>> recent_fixes_;
+  /// The fixes without a velocity of the newest ZuptTuning::displacement_max_s.
+  std::deque<GnssMeasurement> recent_fixes_;
   bool moving_zupt_veto(TimestampNs t) const;
   std::optional<TimestampNs> last_mag_t_;
   std::optional<double> gnss_declination_rad_;
