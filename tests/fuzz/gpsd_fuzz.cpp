@@ -127,11 +127,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   protocol.publish(fix);
   protocol.publish(state_at(t, fix));  // the state ?POLL reports
   testing::RecordingLink link;
-  std::unique_ptr<Session> session = protocol.open(link);
-  link.attach(session.get());
-  session->greet();
-  for (std::size_t at = 0; at < bytes.size() && link.is_open(); at += chunk)
-    session->on_input(bytes.substr(at, chunk));
+  const std::unique_ptr<Session> session = testing::open_and_feed(protocol, link, bytes, chunk);
   if (link.is_open()) {
     FUZZ_CHECK(cut_ok);
     FUZZ_CHECK(link.requests == static_cast<int>(cut.size()));

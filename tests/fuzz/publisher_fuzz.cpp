@@ -107,11 +107,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
 
   testing::RecordingLink link;
-  std::unique_ptr<Session> session = p.open(link);
-  link.attach(session.get());
-  session->greet();
-  for (std::size_t at = 0; at < bytes.size() && link.is_open(); at += chunk)
-    session->on_input(bytes.substr(at, chunk));
+  const std::unique_ptr<Session> session = testing::open_and_feed(p, link, bytes, chunk);
 
   FUZZ_CHECK(link.requests == envelopes);
   FUZZ_CHECK(link.is_open() == !broken);

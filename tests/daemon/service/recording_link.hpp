@@ -3,8 +3,11 @@
 // frame sent, the requests noted and how it was closed, and calls the attached
 // session's on_close() when it closes, as the transport does.
 
+#include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "geoposed/service/protocol.hpp"
@@ -52,5 +55,20 @@ class RecordingLink final : public service::Link {
   bool open_ = true;
   std::int64_t fail_after_ = -1;
 };
+
+/// Opens a session of `protocol` on `link` and greets, as the transport does on accept,
+/// then hands it `bytes` in reads of at most `chunk` bytes while the link stays open
+/// (how a client's writes arrive, cut anywhere).
+inline std::unique_ptr<service::Session> open_and_feed(service::Protocol& protocol,
+                                                       RecordingLink& link,
+                                                       std::string_view bytes,
+                                                       std::size_t chunk) {
+  std::unique_ptr<service::Session> session = protocol.open(link);
+  link.attach(session.get());
+  session->greet();
+  for (std::size_t at = 0; at < bytes.size() && link.is_open(); at += chunk)
+    session->on_input(bytes.substr(at, chunk));
+  return session;
+}
 
 }  // namespace geoposed::testing
